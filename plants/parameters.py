@@ -97,7 +97,9 @@ class PlantParameters:
         for name, size in lengths.items():
             value = getattr(self, name)
             if len(value) != size or not all(math.isfinite(v) for v in value):
-                raise ValueError(f"PlantParameters.{name} must be {size} finite numbers, got {value}")
+                raise ValueError(
+                    f"PlantParameters.{name} must be {size} finite numbers, got {value}"
+                )
         if any(gain <= 0 for gain in self.actuator_gain):
             raise ValueError(f"PlantParameters.actuator_gain must be > 0, got {self.actuator_gain}")
         return self

@@ -1,0 +1,147 @@
+"""What the wrist camera tells the robot: the target's image position and area.
+
+Two ways to get the same ``Observation``:
+
+* ``observation_from_labels``: from a rendered label image (the default, real pixels);
+* ``project_disc``: the analytic pinhole projection of the disc's rim, clipped to the
+  image (the "fast camera", about 100x cheaper; tests hold it to the rendered one).
+
+Coordinates are in pixels relative to the optical centre the robot *believes* in, the
+image centre; a principal-point shift of the true camera therefore shows up in (x, y).
+Measured on Drake 1.51 (tests hold it): the mean pixel index of a rendered disc is
+``f X / Z + c - 0.5`` where c = size / 2 - 0.5 is the principal point Drake's
+``CameraInfo`` puts at the image centre, so the rendered centroid is corrected by +0.5 px.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from plants.parameters import PlantParameters
+
+#: Points on the rim of the disc used by the fast camera; the inscribed polygon's area
+#: is short of the circle's by (2 pi / N)^2 / 6, i.e. 0.04 % at N = 128.
+RIM_POINTS = 128
+
+#: The rendered mean pixel index sits this far (pixels) below the projection.
+RENDER_PIXEL_OFFSET = 0.5
+
+_RIM_ANGLES = np.linspace(0.0, 2.0 * math.pi, RIM_POINTS, endpoint=False)
+_RIM_UNIT = np.stack([np.cos(_RIM_ANGLES), np.sin(_RIM_ANGLES), np.zeros(RIM_POINTS)])
+
+
+@dataclass(frozen=True)
+class Observation:
+    """The target as seen by the wrist camera.
+
+    Attributes:
+        x: centroid right of the believed optical centre, pixels (NaN when not visible).
+        y: centroid below the believed optical centre, pixels (NaN when not visible).
+        area: target area, pixels (0 when not visible).
+        visible: any part of the target is in the image.
+        clipped: the target touches the image border (its centroid and area are biased).
+    """
+
+    x: float
+    y: float
+    area: float
+    visible: bool
+    clipped: bool
+
+    def as_vector(self) -> np.ndarray:
+        """(x, y, area) as a float vector."""
+        return np.array([self.x, self.y, self.area])
+
+
+NOT_VISIBLE = Observation(math.nan, math.nan, 0.0, False, False)
+
+
+def image_centre(params: PlantParameters) -> tuple[float, float]:
+    """The optical centre the robot believes in (the image centre), pixel coordinates."""
+    return params.image_width / 2 - 0.5, params.image_height / 2 - 0.5
+
+
+def observation_from_labels(labels: np.ndarray, target_label: int, params) -> Observation:
+    """Centroid and area of ``target_label`` in a label image (H x W, any int dtype)."""
+    mask = labels == target_label
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return NOT_VISIBLE
+    height, width = mask.shape
+    clipped = bool(
+        rows.min() == 0 or cols.min() == 0 or rows.max() == height - 1 or cols.max() == width - 1
+    )
+    centre_u, centre_v = image_centre(params)
+    return Observation(
+        float(cols.mean() + RENDER_PIXEL_OFFSET - centre_u),
+        float(rows.mean() + RENDER_PIXEL_OFFSET - centre_v),
+        float(rows.size),
+        True,
+        clipped,
+    )
+
+
+def project_disc(X_CW: np.ndarray, p_WT: np.ndarray, params: PlantParameters) -> Observation:
+    """The analytic observation of a flat, horizontal disc.
+
+    Args:
+        X_CW: 4x4 pose of the world in the camera frame (inverse of the camera pose).
+        p_WT: centre of the disc's top face in world, metres.
+        params: the true camera intrinsics and the disc radius.
+    """
+    rim_W = p_WT[:, None] + params.target_radius * _RIM_UNIT
+    rim_C = X_CW[:3, :3] @ rim_W + X_CW[:3, 3:4]
+    depth = rim_C[2]
+    if np.any(depth <= 1e-3):
+        return NOT_VISIBLE  # part of the disc is behind the camera: not a usable view
+    f = params.focal_length
+    u = f * rim_C[0] / depth + params.image_width / 2 - 0.5 + params.principal_point_shift[0]
+    v = f * rim_C[1] / depth + params.image_height / 2 - 0.5 + params.principal_point_shift[1]
+    # Pixel centres run from 0 to size - 1; a pixel is "on" when its centre is inside.
+    u_max, v_max = params.image_width - 1.0, params.image_height - 1.0
+    clipped = bool(u.min() <= 0 or v.min() <= 0 or u.max() >= u_max or v.max() >= v_max)
+    polygon = np.stack([u, v], axis=1)
+    if clipped:
+        polygon = _clip_polygon(polygon, -0.5, u_max + 0.5, -0.5, v_max + 0.5)
+        if len(polygon) < 3:
+            return NOT_VISIBLE
+    area, centroid_u, centroid_v = _polygon_area_centroid(polygon)
+    if area <= 0.0:
+        return NOT_VISIBLE
+    centre_u, centre_v = image_centre(params)
+    return Observation(centroid_u - centre_u, centroid_v - centre_v, area, True, clipped)
+
+
+def _polygon_area_centroid(polygon: np.ndarray) -> tuple[float, float, float]:
+    """Shoelace area (absolute) and centroid of a simple polygon (N x 2)."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    x_next, y_next = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y_next - x_next * y
+    signed_area = cross.sum() / 2.0
+    if signed_area == 0.0:
+        return 0.0, math.nan, math.nan
+    centroid_x = ((x + x_next) * cross).sum() / (6.0 * signed_area)
+    centroid_y = ((y + y_next) * cross).sum() / (6.0 * signed_area)
+    return abs(float(signed_area)), float(centroid_x), float(centroid_y)
+
+
+def _clip_polygon(polygon: np.ndarray, x_min, x_max, y_min, y_max) -> np.ndarray:
+    """Sutherland-Hodgman clipping of a convex polygon to an axis-aligned rectangle."""
+    for axis, bound, keep_below in ((0, x_min, False), (0, x_max, True),
+                                    (1, y_min, False), (1, y_max, True)):  # fmt: skip
+        if len(polygon) == 0:
+            break
+        inside = polygon[:, axis] <= bound if keep_below else polygon[:, axis] >= bound
+        clipped = []
+        for i in range(len(polygon)):
+            current, previous = polygon[i], polygon[i - 1]
+            if inside[i] != inside[i - 1]:
+                t = (bound - previous[axis]) / (current[axis] - previous[axis])
+                clipped.append(previous + t * (current - previous))
+            if inside[i]:
+                clipped.append(current)
+        polygon = np.array(clipped).reshape(-1, 2)
+    return polygon
