@@ -56,7 +56,9 @@ def resolve(name: str) -> type:
     try:
         module = importlib.import_module(module_name)
     except ImportError as error:
-        raise ValueError(f"cannot import module {module_name!r} for learner {name!r}: {error}")
+        raise ValueError(
+            f"cannot import module {module_name!r} for learner {name!r}: {error}"
+        ) from error
     cls = getattr(module, attribute, None)
     if cls is None:
         raise ValueError(f"module {module_name!r} has no attribute {attribute!r}")

@@ -146,7 +146,9 @@ def add_oscar_arm(plant: MultibodyPlant, params: PlantParameters) -> ArmModel:
         (wrist_pitch.body_frame(), flange, [0, 0, 1]),
     ]
     joints = []
-    for name, limits, (parent_frame, child, axis) in zip(JOINT_NAMES, JOINT_LIMITS, chain):
+    for name, limits, (parent_frame, child, axis) in zip(
+        JOINT_NAMES, JOINT_LIMITS, chain, strict=True
+    ):
         joint = plant.AddJoint(
             RevoluteJoint(
                 name, parent_frame, child.body_frame(), axis, limits[0], limits[1], damping=0.0
