@@ -1,0 +1,104 @@
+"""Training samples from the robot's own senses: input adjustment.
+
+For two poses i, j of one trial (target visible at both), the move theta_j - theta_i is
+exactly right for a *virtual* target: the point camera j would see centred at the goal
+area A*. With the camera looking down, yaw change dpsi = theta1_j - theta1_i and the
+pinhole model, that virtual target as seen from camera i is (s = 1 / sqrt(A), a depth in
+units in which the disc size cancels)::
+
+    D    = s_i - s_j + s*                 (s* = 1 / sqrt(A*))
+    x~_i = (x_i s_i - [R (x_j, y_j)]_x s_j) / D
+    y~_i = (y_i s_i - [R (x_j, y_j)]_y s_j) / D
+    A~_i = 1 / D^2
+
+R is the rotation of camera j's image axes into camera i's: the cameras turn about the
+world vertical by dpsi, which is a turn by -dpsi about their optical axes (they look down
+the vertical), so R = R(-dpsi). tests/testbed/test_samples.py checks this against ground
+truth. Under perturbations that tilt the camera the construction is approximate; that is
+realistic, not a bug.
+
+Which pairs (i, j) are used is the ``pairs`` choice: "all" (every i < j), "consecutive"
+(j = i + 1) or "to-last" (j = the last visible pose).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+PAIR_CHOICES = ("all", "consecutive", "to-last")
+
+
+@dataclass(frozen=True)
+class Pose:
+    """What the robot sensed at one pose: encoder readings and the target's image.
+
+    Attributes:
+        joints: measured theta1..theta3, radians.
+        x: centroid, pixels right of the believed optical centre.
+        y: centroid, pixels below it.
+        area: target area, pixels.
+    """
+
+    joints: np.ndarray
+    x: float
+    y: float
+    area: float
+
+
+def adjusted_observation(pose_i: Pose, pose_j: Pose, goal_area: float) -> np.ndarray | None:
+    """(x~, y~, A~) of the virtual target of the move i -> j, seen from pose i.
+
+    Returns None when the virtual target is not in front of the camera (D <= 0).
+    """
+    s_i, s_j = 1.0 / math.sqrt(pose_i.area), 1.0 / math.sqrt(pose_j.area)
+    depth = s_i - s_j + 1.0 / math.sqrt(goal_area)
+    if depth <= 0.0:
+        return None
+    turn = -(pose_j.joints[0] - pose_i.joints[0])
+    cos_turn, sin_turn = math.cos(turn), math.sin(turn)
+    x_j = cos_turn * pose_j.x - sin_turn * pose_j.y
+    y_j = sin_turn * pose_j.x + cos_turn * pose_j.y
+    return np.array(
+        [
+            (pose_i.x * s_i - x_j * s_j) / depth,
+            (pose_i.y * s_i - y_j * s_j) / depth,
+            1.0 / depth**2,
+        ]
+    )
+
+
+def pair_indices(count: int, pairs: str) -> list[tuple[int, int]]:
+    """Index pairs (i, j), i < j, among ``count`` visible poses, per the ``pairs`` choice."""
+    if pairs == "all":
+        return [(i, j) for i in range(count) for j in range(i + 1, count)]
+    if pairs == "consecutive":
+        return [(i, i + 1) for i in range(count - 1)]
+    if pairs == "to-last":
+        return [(i, count - 1) for i in range(count - 1)]
+    raise ValueError(f"pairs must be one of {PAIR_CHOICES}, got {pairs!r}")
+
+
+def build_samples(
+    poses: list[Pose],
+    goal_area: float,
+    half_width: float,
+    half_height: float,
+    pairs: str = "all",
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Samples (u, move) from the visible poses of one trial.
+
+    u = (theta2_i, theta3_i, x~_i, y~_i, A~_i) and move = theta_j - theta_i (theta1..3).
+    Pairs whose virtual target is behind the camera or outside the image (beyond
+    ``half_width`` / ``half_height`` pixels from the centre) are discarded.
+    """
+    samples = []
+    for i, j in pair_indices(len(poses), pairs):
+        adjusted = adjusted_observation(poses[i], poses[j], goal_area)
+        if adjusted is None or abs(adjusted[0]) > half_width or abs(adjusted[1]) > half_height:
+            continue
+        u = np.concatenate([poses[i].joints[1:3], adjusted])
+        samples.append((u, poses[j].joints - poses[i].joints))
+    return samples

@@ -1,0 +1,277 @@
+"""The reach task: motor babbling, then closed-loop trials that train a learner online.
+
+A trial ("learning iteration" in the seed paper): a new target on the table; the arm
+starts from a pose where the target is in view; one ballistic move plus up to
+``feedback_steps`` feedback moves. Each step: observe v = (x, y, A) -> learner input
+u = (theta2, theta3, x, y, A) -> learner output (dtheta1, dtheta2, dtheta3) -> clip to a
+maximum step (the plant holds the joint limits) -> move. The trial stops when the *sensed*
+goal error is below ``tolerance``. After the trial the learner is trained on samples built
+from the trial's own encoder readings and images (``testbed.samples``), never on ground
+truth.
+
+Defined behaviours:
+* Target lost from view: the recovery move undoes the previous move (back to where the
+  target was seen); counted in ``lost_steps``. Lost at the start pose: the trial ends.
+* The learner returns NaN/inf or raises: the move is not executed, the trial ends with
+  ``failure`` set, and the run goes on with the next trial.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from plants.camera import Observation
+from plants.model import TARGET_THICKNESS
+from plants.oscar import GOAL_HEIGHT, OscarPlant
+from plants.parameters import NOMINAL, PlantParameters
+from testbed.records import PRECISION, TrialRecord
+from testbed.samples import PAIR_CHOICES, Pose, build_samples
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """How trials and babbling are run.
+
+    Attributes:
+        feedback_steps: feedback moves allowed after the ballistic one.
+        tolerance: sensed goal error that ends a trial, metres (about 0.5 mm, so the
+            true error is below the 1 mm precision).
+        max_step: largest commanded change of any joint in one move, radians.
+        pairs: which pose pairs make samples ("all", "consecutive", "to-last").
+        max_pairs: at most this many samples per trial (a seeded random subset).
+        babbling_samples: samples to learn from random moves before the first trial.
+        babbling_move: largest random change per joint in babbling, radians.
+        babbling_moves: random moves per babbling episode.
+        reach_radius: targets lie this far from the base axis, metres (min, max).
+        reach_angle: targets lie within +- this yaw of the x axis, radians.
+        start_height: start with the camera this high above the table, metres (min, max).
+        start_offset: start with the camera at most this far (horizontally) from above
+            the target, as a fraction of the half field of view at that height.
+    """
+
+    feedback_steps: int = 20
+    tolerance: float = 0.5e-3
+    max_step: float = 0.35
+    pairs: str = "all"
+    max_pairs: int = 40
+    babbling_samples: int = 500
+    babbling_move: float = 0.1
+    babbling_moves: int = 6
+    reach_radius: tuple[float, float] = (0.35, 0.65)
+    reach_angle: float = math.radians(45.0)
+    start_height: tuple[float, float] = (0.15, 0.35)
+    start_offset: float = 0.6
+
+    def __post_init__(self) -> None:
+        if self.pairs not in PAIR_CHOICES:
+            raise ValueError(f"TaskConfig.pairs must be one of {PAIR_CHOICES}, got {self.pairs!r}")
+        if self.feedback_steps < 0 or self.max_pairs < 0 or self.babbling_samples < 0:
+            raise ValueError("TaskConfig counts must be >= 0")
+
+
+def input_box(params: PlantParameters = NOMINAL, config: TaskConfig = TaskConfig()):
+    """The learner's input box (low, high) for u = (theta2, theta3, x, y, A).
+
+    Joint ranges cover the reach space with a margin; x, y span the nominal image; A runs
+    from 0 to 4 A* (the disc seen from 5 cm).
+    """
+    radius_px = params.focal_length * params.target_radius / GOAL_HEIGHT
+    goal_area = math.pi * radius_px**2
+    low = np.array([0.2, 0.9, -params.image_width / 2, -params.image_height / 2, 0.0])
+    high = np.array([2.0, 2.7, params.image_width / 2, params.image_height / 2, 4 * goal_area])
+    return low, high
+
+
+def sensed_error(observation: Observation, goal_area: float, focal_length: float) -> float:
+    """The goal error the robot can sense, in metres, from the image alone.
+
+    Depth from the area (Z = h* sqrt(A* / A)); lateral offset = pixels x Z / f.
+    """
+    if not observation.visible:
+        return math.inf
+    depth = GOAL_HEIGHT * math.sqrt(goal_area / observation.area)
+    lateral = math.hypot(observation.x, observation.y) * depth / focal_length
+    return math.hypot(lateral, depth - GOAL_HEIGHT)
+
+
+class ReachTask:
+    """One learner on one plant, trial after trial.
+
+    Args:
+        plant: the plant (its parameters are set per trial).
+        learner: anything with the learner contract (or the ``Oracle``).
+        config: task settings.
+        seed: seeds every random choice (targets, start poses, babbling, noise, pairs).
+        parameters_for: the true ``PlantParameters`` of a trial (the perturbation hook);
+            default: the nominal plant throughout.
+    """
+
+    def __init__(
+        self,
+        plant: OscarPlant,
+        learner,
+        config: TaskConfig = TaskConfig(),
+        seed: int = 0,
+        parameters_for: Callable[[int], PlantParameters] | None = None,
+    ) -> None:
+        self.plant, self.learner, self.config = plant, learner, config
+        self.parameters_for = parameters_for or (lambda trial: NOMINAL)
+        streams = np.random.SeedSequence(seed).spawn(4)
+        self._targets, self._babble, self._noise, self._pairs = (
+            np.random.default_rng(stream) for stream in streams
+        )
+        self.total_samples = 0
+        self._events_seen = 0
+
+    # --------------------------------------------------------------------- the senses
+    def _sense(self) -> tuple[np.ndarray, Observation]:
+        """Encoder readings (theta1..3) and the observation, with the sensor noise."""
+        params = self.plant.params
+        joints = self.plant.measured_joint_positions()[:3]
+        if params.encoder_noise > 0:
+            joints = joints + self._noise.normal(0.0, params.encoder_noise, 3)
+        observation = self.plant.observe()
+        if params.pixel_noise > 0 and observation.visible:
+            dx, dy = self._noise.normal(0.0, params.pixel_noise, 2)
+            observation = Observation(
+                observation.x + dx, observation.y + dy, observation.area, True, observation.clipped
+            )
+        return joints, observation
+
+    def _learn(self, poses: list[Pose]) -> tuple[int, float]:
+        """Train on the samples of ``poses``; return (samples learned, CPU seconds)."""
+        params = self.plant.params
+        samples = build_samples(
+            poses, self.plant.goal_area(), params.image_width / 2, params.image_height / 2,
+            self.config.pairs,
+        )  # fmt: skip
+        if len(samples) > self.config.max_pairs:
+            keep = self._pairs.choice(len(samples), self.config.max_pairs, replace=False)
+            samples = [samples[k] for k in np.sort(keep)]
+        started = time.process_time()
+        for u, move in samples:
+            self.learner.learn_one(u, move)
+        self.total_samples += len(samples)
+        return len(samples), time.process_time() - started
+
+    # ----------------------------------------------------------------------- set-up
+    def _new_target_and_start(self, rng: np.random.Generator) -> None:
+        """A random target in the reach space and a start pose that sees it."""
+        config, plant = self.config, self.plant
+        radius = rng.uniform(*config.reach_radius)
+        angle = rng.uniform(-config.reach_angle, config.reach_angle)
+        target = np.array([radius * math.cos(angle), radius * math.sin(angle), TARGET_THICKNESS])
+        plant.place_target(target)
+        half_view = math.atan(plant.params.image_height / 2 / plant.params.focal_length)
+        for _ in range(20):
+            height = rng.uniform(*config.start_height)
+            reach = config.start_offset * height * math.tan(half_view)
+            offset = rng.uniform(-reach, reach, 2)
+            above = target + np.array([offset[0], offset[1], 0.0])
+            plant.set_joint_positions(plant.pose_above(above, height))
+            observation = plant.observe()
+            if observation.visible and not observation.clipped:
+                return
+        # A perturbed camera may miss every candidate; start from the last one (recorded
+        # as lost if the target is not in view).
+
+    def babble(self) -> int:
+        """Motor babbling: random moves from random visible poses until enough samples."""
+        self.plant.set_parameters(self.parameters_for(0))
+        learned = 0
+        while learned < self.config.babbling_samples:
+            self._new_target_and_start(self._babble)
+            poses = []
+            for _ in range(self.config.babbling_moves + 1):
+                joints, observation = self._sense()
+                if observation.visible and not observation.clipped:
+                    poses.append(Pose(joints, observation.x, observation.y, observation.area))
+                move = self._babble.uniform(-1, 1, 3) * self.config.babbling_move
+                self.plant.move(move)
+            count, _ = self._learn(poses)
+            learned += count
+        return learned
+
+    # ------------------------------------------------------------------------ a trial
+    def run_trial(self, trial: int) -> TrialRecord:
+        """Run one trial and train on it; return its record."""
+        params = self.parameters_for(trial)
+        self.plant.set_parameters(params)
+        self._new_target_and_start(self._targets)
+        goal_area = self.plant.goal_area()
+        errors: list[float] = []
+        poses: list[Pose] = []
+        lost_steps, failure, sensed_success, cpu = 0, None, False, 0.0
+        last_move = None
+        for _ in range(1 + self.config.feedback_steps):
+            joints, observation = self._sense()
+            if observation.visible:
+                if not observation.clipped:
+                    poses.append(Pose(joints, observation.x, observation.y, observation.area))
+                if (
+                    sensed_error(observation, goal_area, params.focal_length)
+                    < self.config.tolerance
+                ):
+                    sensed_success = True
+                    break
+                u = np.array([joints[1], joints[2], observation.x, observation.y, observation.area])
+                command, failure, spent = self._predict(u)
+                cpu += spent
+                if failure is not None:
+                    break
+                command = np.clip(command, -self.config.max_step, self.config.max_step)
+            elif last_move is not None:
+                lost_steps += 1
+                command = -last_move
+            else:
+                lost_steps += 1
+                break  # nothing seen at the start pose and nothing to undo
+            last_move = self.plant.move(command) / np.asarray(params.actuator_gain[:3])
+            errors.append(self.plant.grasp_error())
+        learned, learn_cpu = self._learn(poses)
+        return TrialRecord(
+            trial=trial,
+            errors=errors,
+            moves_to_precision=next(
+                (k + 1 for k, error in enumerate(errors) if error <= PRECISION), None
+            ),
+            sensed_success=sensed_success,
+            lost_steps=lost_steps,
+            failure=failure,
+            samples_learned=learned,
+            total_samples=self.total_samples,
+            learner_cpu_s=cpu + learn_cpu,
+            stats={key: float(value) for key, value in self.learner.stats().items()},
+            events=self._new_events(),
+            parameters=params.to_dict(),
+        )
+
+    def _predict(self, u: np.ndarray) -> tuple[np.ndarray | None, str | None, float]:
+        """The learner's move for ``u``: (move, failure message or None, CPU seconds)."""
+        started = time.process_time()
+        try:
+            command = np.asarray(self.learner.predict_one(u), dtype=float)
+        except Exception as error:  # a user's learner may raise anything: record it
+            spent = time.process_time() - started
+            return (
+                None,
+                f"learner raised {type(error).__name__}: {error}\n"
+                + (traceback.format_exc(limit=3)),
+                spent,
+            )
+        spent = time.process_time() - started
+        if command.shape != (3,) or not np.all(np.isfinite(command)):
+            return None, f"learner returned an unusable move: {command.tolist()}", spent
+        return command, None, spent
+
+    def _new_events(self) -> list[dict]:
+        events = getattr(self.learner, "events", None) or []
+        new = [dict(event) for event in events[self._events_seen :]]
+        self._events_seen = len(events)
+        return new
