@@ -100,12 +100,16 @@ def project_disc(X_CW: np.ndarray, p_WT: np.ndarray, params: PlantParameters) ->
     f = params.focal_length
     u = f * rim_C[0] / depth + params.image_width / 2 - 0.5 + params.principal_point_shift[0]
     v = f * rim_C[1] / depth + params.image_height / 2 - 0.5 + params.principal_point_shift[1]
-    # Pixel centres run from 0 to size - 1; a pixel is "on" when its centre is inside.
-    u_max, v_max = params.image_width - 1.0, params.image_height - 1.0
-    clipped = bool(u.min() <= 0 or v.min() <= 0 or u.max() >= u_max or v.max() >= v_max)
+    # In these coordinates (Drake's CameraInfo convention) pixel i covers [i, i + 1] and is
+    # "on" when its centre i + 0.5 is inside: the image spans [0, size] and the border
+    # pixels' centres sit at 0.5 and size - 0.5 (measured: tests/plants/test_camera.py).
+    width, height = params.image_width, params.image_height
+    clipped = bool(
+        u.min() <= 0.5 or v.min() <= 0.5 or u.max() >= width - 0.5 or v.max() >= height - 0.5
+    )
     polygon = np.stack([u, v], axis=1)
     if clipped:
-        polygon = _clip_polygon(polygon, -0.5, u_max + 0.5, -0.5, v_max + 0.5)
+        polygon = _clip_polygon(polygon, 0.0, float(width), 0.0, float(height))
         if len(polygon) < 3:
             return NOT_VISIBLE
     area, centroid_u, centroid_v = _polygon_area_centroid(polygon)

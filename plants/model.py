@@ -65,7 +65,9 @@ ARM_COLOUR = [0.9, 0.5, 0.1, 1.0]
 TABLE_COLOUR = [0.55, 0.45, 0.35, 1.0]
 TARGET_COLOUR = [0.85, 0.05, 0.05, 1.0]
 TABLE_SIZE = (1.6, 1.6, 0.04)
-TARGET_THICKNESS = 0.002
+#: Thickness of the target disc, metres. Thin (a card disc) because the fast camera models
+#: a flat disc: at 2 mm the rendered side wall seen off-axis added up to ~3 % area.
+TARGET_THICKNESS = 0.0005
 
 
 @dataclass

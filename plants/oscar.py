@@ -11,8 +11,8 @@ to a command c settles at true = c - offset).
 
 Example:
     >>> plant = OscarPlant(camera="fast")
-    >>> plant.place_target([0.5, 0.0, 0.0])
-    >>> plant.set_joint_positions(plant.pose_above([0.5, 0.0, 0.0], height=0.25))
+    >>> plant.place_target([0.5, 0.0, model.TARGET_THICKNESS])
+    >>> plant.set_joint_positions(plant.pose_above(plant.target_position, height=0.25))
     >>> plant.observe().visible
     True
 """
@@ -61,7 +61,8 @@ class OscarPlant:
         self._build(params, renders=camera == "rendered" or side_view, side_view=side_view)
         self._params = NOMINAL
         self._q_true = np.zeros(6)
-        self._p_WT = np.array([0.5, 0.0, 0.0])
+        # On the table: a top face at z = 0 would be coplanar with the table top.
+        self._p_WT = np.array([0.5, 0.0, model.TARGET_THICKNESS])
         self.set_parameters(params, force=True)
         self.place_target(self._p_WT)
         self.set_joint_positions(self.pose_above(self._p_WT, height=0.25))
