@@ -1,0 +1,123 @@
+"""Input adjustment against ground truth on the nominal plant."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from plants.model import TARGET_THICKNESS
+from plants.oscar import GOAL_HEIGHT, OscarPlant
+from testbed.oracle import solve_camera_position
+from testbed.samples import Pose, adjusted_observation, build_samples, pair_indices
+
+
+@pytest.fixture(scope="module")
+def plants():
+    return {mode: OscarPlant(camera=mode) for mode in ("fast", "rendered")}
+
+
+def _random_visible_pose(plant, rng, target):
+    """True theta1..3 of a random pose above ``target`` that sees it unclipped."""
+    while True:
+        height = rng.uniform(0.1, 0.2)
+        offset = rng.uniform(-0.5, 0.5, 2) * height * math.tan(math.radians(30))
+        q = plant.pose_above(target + np.array([*offset, 0.0]), height)
+        q[0] += rng.uniform(-0.3, 0.3)  # a yaw change too, so R(dpsi) is exercised
+        plant.set_joint_positions(q)
+        observation = plant.observe()
+        if observation.visible and not observation.clipped and observation.area > 300:
+            return q, observation
+
+
+def _ground_truth_virtual(plant, q_j):
+    """The virtual target of pose j (on its optical axis, GOAL_HEIGHT below the camera)."""
+    plant.set_joint_positions(q_j)
+    X_WC = plant.camera_pose()
+    return X_WC.translation() + X_WC.rotation().matrix() @ np.array([0, 0, GOAL_HEIGHT])
+
+
+def _project(plant, q_i, p_W):
+    """Pixel position and disc area of a disc centred at ``p_W`` seen from pose i."""
+    plant.set_joint_positions(q_i)
+    p_C = plant.camera_pose().inverse() @ p_W
+    f, r = plant.params.focal_length, plant.params.target_radius
+    return f * p_C[0] / p_C[2], f * p_C[1] / p_C[2], math.pi * (f * r / p_C[2]) ** 2
+
+
+#: Allowed (pixel, relative area) error per camera. The construction is exact (the fast
+#: camera's analytic observations agree to ~0.02 px); rendered pixel counts carry ~0.7 %
+#: area noise, which the division by D amplifies in x~, y~ to ~1 px at worst.
+TOLERANCE = {"fast": (0.1, 0.005), "rendered": (1.5, 0.05)}
+
+
+@pytest.mark.parametrize("mode", ["fast", "rendered"])
+def test_adjusted_observation_equals_ground_truth_projection(plants, mode):
+    plant = plants[mode]
+    pixels, area = TOLERANCE[mode]
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(100):
+        target = np.array([rng.uniform(0.4, 0.6), rng.uniform(-0.2, 0.2), TARGET_THICKNESS])
+        plant.place_target(target)
+        q_i, obs_i = _random_visible_pose(plant, rng, target)
+        q_j, obs_j = _random_visible_pose(plant, rng, target)
+        pose_i = Pose(plant_measured(plant, q_i), obs_i.x, obs_i.y, obs_i.area)
+        pose_j = Pose(plant_measured(plant, q_j), obs_j.x, obs_j.y, obs_j.area)
+        adjusted = adjusted_observation(pose_i, pose_j, plant.goal_area())
+        if adjusted is None or np.max(np.abs(adjusted[:2])) > 64:
+            continue  # build_samples discards virtual targets outside the image
+        x_true, y_true, area_true = _project(plant, q_i, _ground_truth_virtual(plant, q_j))
+        assert adjusted[0] == pytest.approx(x_true, abs=pixels)
+        assert adjusted[1] == pytest.approx(y_true, abs=pixels)
+        assert adjusted[2] == pytest.approx(area_true, rel=area)
+        checked += 1
+    assert checked >= 30
+
+
+def plant_measured(plant, q):
+    plant.set_joint_positions(q)
+    return plant.measured_joint_positions()[:3]
+
+
+def test_oracle_move_for_the_virtual_target_is_the_sample_output(plants):
+    """The move the oracle computes for the virtual target equals theta_j - theta_i."""
+    plant = plants["fast"]
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        target = np.array([rng.uniform(0.4, 0.6), rng.uniform(-0.2, 0.2), TARGET_THICKNESS])
+        plant.place_target(target)
+        q_i, obs_i = _random_visible_pose(plant, rng, target)
+        q_j, obs_j = _random_visible_pose(plant, rng, target)
+        poses = [
+            Pose(plant_measured(plant, q_i), obs_i.x, obs_i.y, obs_i.area),
+            Pose(plant_measured(plant, q_j), obs_j.x, obs_j.y, obs_j.area),
+        ]
+        samples = build_samples(poses, plant.goal_area(), 64, 64)
+        if not samples:
+            continue
+        ((_, move),) = samples
+        virtual = _ground_truth_virtual(plant, q_j)
+        desired_camera = virtual + np.array([0, 0, GOAL_HEIGHT])
+        q_goal = solve_camera_position(plant, desired_camera, q_i)
+        np.testing.assert_allclose(q_goal - q_i, move, atol=1e-6)
+
+
+@settings(max_examples=50, deadline=None)
+@given(count=st.integers(0, 12), pairs=st.sampled_from(["all", "consecutive", "to-last"]))
+def test_pair_indices_are_ordered_and_in_range(count, pairs):
+    indices = pair_indices(count, pairs)
+    assert all(0 <= i < j < count for i, j in indices)
+    expected = {"all": count * (count - 1) // 2, "consecutive": max(count - 1, 0),
+                "to-last": max(count - 1, 0)}  # fmt: skip
+    assert len(indices) == expected[pairs]
+
+
+def test_a_pose_paired_with_itself_gives_a_zero_move_to_its_own_goal_view():
+    """Metamorphic: j = i means the virtual target is the centred goal view."""
+    pose = Pose(np.array([0.1, 1.0, 1.5]), 3.0, -2.0, 800.0)
+    adjusted = adjusted_observation(pose, pose, goal_area=1500.0)
+    np.testing.assert_allclose(adjusted, [0.0, 0.0, 1500.0], atol=1e-9)
