@@ -176,7 +176,12 @@ class JointOffset(Perturbation):
     """Encoders slip: measured angle = true angle + offset, per joint."""
 
     kind: ClassVar[str] = "joint_offset"
-    theta1: float = param(0.0, doc="base yaw encoder offset", unit="deg", allowed=SMALL_ANGLE_DEG)
+    theta1: float = param(
+        0.0,
+        doc="base yaw encoder offset (alone, invisible to learners)",
+        unit="deg",
+        allowed=SMALL_ANGLE_DEG,
+    )
     theta2: float = param(
         0.0,
         doc="shoulder pitch encoder offset (tilts the camera)",
