@@ -1,0 +1,218 @@
+"""One cell of a suite: a (scenario, learner, seed) run from babbling to the last trial.
+
+A ``CellSpec`` is a small, picklable, JSON-ready value, so it travels to any worker (a
+local spawned process or a Dask worker on another machine) and the worker rebuilds
+everything from it. ``run_cell`` is a pure function of the spec apart from the measured
+CPU and wall times: the task stream seeds depend on the suite seed and the seed index
+only, so every learner of a seed sees the same targets and the same plant sequence.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from testbed.records import CellResult, cell_id
+
+#: Bump when the task's behaviour changes, so stored results are recomputed.
+ENGINE_VERSION = "reach-v1"
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """Everything that defines one cell.
+
+    Attributes:
+        suite: suite name.
+        suite_seed: the suite's base seed.
+        seed: seed index within the suite (0 .. seeds - 1).
+        trials: trials after babbling.
+        babbling_samples: motor-babbling samples.
+        babbling_move: largest babbling move per joint, radians.
+        camera: "rendered" or "fast".
+        scenario: the scenario as plain data (``scenarios.suite_to_dict`` form).
+        learner: the learner spec as plain data.
+        snapshots: save wrist-camera images before/after each drift.
+    """
+
+    suite: str
+    suite_seed: int
+    seed: int
+    trials: int
+    babbling_samples: int
+    babbling_move: float
+    camera: str
+    scenario: dict
+    learner: dict
+    snapshots: bool = False
+
+    @property
+    def scenario_name(self) -> str:
+        return self.scenario["name"]
+
+    @property
+    def learner_label(self) -> str:
+        return self.learner.get("label", self.learner["name"])
+
+    @property
+    def cell_id(self) -> str:
+        return cell_id(self.scenario_name, self.learner_label, self.seed)
+
+    def config_hash(self) -> str:
+        """SHA-256 of the definition and the engine version (stable across runs)."""
+        text = json.dumps([ENGINE_VERSION, asdict(self)], sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def cells_of(suite, snapshots: bool = True) -> list[CellSpec]:
+    """The suite's cells in a stable order: scenario, then learner, then seed."""
+    from scenarios.suite import suite_to_dict
+
+    data = suite_to_dict(suite)
+    return [
+        CellSpec(
+            suite=suite.name,
+            suite_seed=suite.seed,
+            seed=seed,
+            trials=suite.trials,
+            babbling_samples=suite.babbling_samples,
+            babbling_move=suite.babbling_move,
+            camera=suite.camera,
+            scenario=scenario,
+            learner=learner,
+            snapshots=snapshots and seed == 0,
+        )
+        for scenario in data["scenarios"]
+        for learner in data["learners"]
+        for seed in range(suite.seeds)
+    ]
+
+
+def _scenario_of(spec: CellSpec):
+    """The ``Scenario`` of a spec, rebuilt (and validated) by the suite loader."""
+    import yaml
+
+    from scenarios.suite import load_suite_text
+
+    text = yaml.safe_dump({"name": spec.suite, "scenarios": [spec.scenario],
+                           "learners": [spec.learner]})  # fmt: skip
+    return load_suite_text(text, file=f"<cell {spec.cell_id}>").scenarios[0]
+
+
+def _build_learner(spec: CellSpec, plant, seed: int):
+    """The cell's learner (or the oracle), with the task's input box."""
+    import learners
+    from testbed.oracle import Oracle
+    from testbed.task import input_box
+
+    name = spec.learner["name"]
+    if name == "oracle":
+        return Oracle(plant)
+    low, high = input_box()
+    hyperparameters = dict(spec.learner.get("hyperparameters") or {})
+    if spec.learner.get("freeze_at_first_drift"):
+        return learners.make_learner(
+            "frozen", low=low, high=high, n_outputs=3, seed=seed,
+            learner=name, learner_params=hyperparameters,
+        )  # fmt: skip
+    return learners.make_learner(
+        name, low=low, high=high, n_outputs=3, seed=seed, **hyperparameters
+    )
+
+
+def run_cell(
+    spec: CellSpec, on_trial: Callable[[int], None] | None = None
+) -> tuple[CellResult, dict[str, bytes]]:
+    """Run one cell.
+
+    Args:
+        spec: the cell.
+        on_trial: called with the trial index after each trial (progress bars).
+
+    Returns:
+        The cell's result and its snapshot images as {relative path: PNG bytes} (the
+        caller writes them, so workers need no shared file system).
+    """
+    from plants.oscar import OscarPlant
+    from testbed.task import ReachTask, TaskConfig
+
+    started = time.perf_counter()
+    scenario = _scenario_of(spec)
+    scenario_seed = int(np.random.SeedSequence([spec.suite_seed, spec.seed]).generate_state(1)[0])
+    parameters = scenario.parameters(spec.trials, scenario_seed)
+    drifts = scenario.drifts(spec.trials)
+    task_seed, learner_seed = np.random.SeedSequence([spec.suite_seed, spec.seed, 1]).spawn(2)
+    plant = OscarPlant(camera=spec.camera)
+    learner = _build_learner(spec, plant, int(learner_seed.generate_state(1)[0]))
+    task = ReachTask(
+        plant,
+        learner,
+        TaskConfig(babbling_samples=spec.babbling_samples, babbling_move=spec.babbling_move),
+        seed=int(task_seed.generate_state(1)[0]),
+        parameters_for=parameters.__getitem__,
+    )
+    freeze_at = drifts[0]["onset"] if drifts and hasattr(learner, "freeze") else None
+    snapshot_trials = _snapshot_trials(drifts, spec.trials) if spec.snapshots else {}
+    babbled = task.babble()
+    records, images, snapshots = [], {}, []
+    for trial in range(spec.trials):
+        if trial == freeze_at:
+            learner.freeze()
+        records.append(task.run_trial(trial))
+        if trial in snapshot_trials:
+            path = f"images/{spec.cell_id}/trial_{trial:05d}.png"
+            images[path] = _wrist_png(plant)
+            snapshots.append({"trial": trial, "label": snapshot_trials[trial], "file": path})
+        if on_trial is not None:
+            on_trial(trial)
+    result = CellResult(
+        suite=spec.suite,
+        scenario=spec.scenario_name,
+        learner=spec.learner_label,
+        seed=spec.seed,
+        config_hash=spec.config_hash(),
+        config=asdict(spec),
+        babbling_samples=babbled,
+        drifts=drifts,
+        trials=records,
+        snapshots=snapshots,
+        wall_s=time.perf_counter() - started,
+    )
+    return result, images
+
+
+def _snapshot_trials(drifts: list[dict], trials: int) -> dict[int, str]:
+    """Trials whose end pose is photographed: the one before each drift and the first after."""
+    chosen: dict[int, str] = {}
+    for number, drift in enumerate(drifts, start=1):
+        before, after = drift["onset"] - 1, drift["end"]
+        if 0 <= before < trials:
+            chosen.setdefault(before, f"before drift {number} ({drift['label']})")
+        if 0 <= after < trials:
+            chosen.setdefault(after, f"after drift {number} ({drift['label']})")
+    return chosen
+
+
+def _wrist_png(plant) -> bytes:
+    """The wrist camera's colour image at the plant's current state, as PNG bytes.
+
+    A fast-camera plant has no renderer, so a rendered twin is set to the same state.
+    """
+    import matplotlib.image
+
+    from plants.oscar import OscarPlant
+
+    if plant.wrist_camera is None:
+        twin = OscarPlant(camera="rendered", params=plant.params)
+        twin.place_target(plant.target_position)
+        twin.set_joint_positions(plant.joint_positions()[:3])
+        plant = twin
+    buffer = io.BytesIO()
+    matplotlib.image.imsave(buffer, plant.wrist_image(), format="png")
+    return buffer.getvalue()
