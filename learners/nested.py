@@ -1,0 +1,282 @@
+"""The nested network (seed paper, section II) as an online learner on numpy vectors.
+
+The input box is split recursively into 2^n equal children; every node holds a local
+approximator trained by all samples routed through it, prediction uses the deepest node
+on the input's path, a subspace whose error stays above the threshold becomes a child, and
+a node whose prequential error departs from its history is chopped down (subtree removed,
+pre-change samples of its region dropped, node refitted). See ``learners.nested_tree`` for
+the geometry and bookkeeping, ``learners.node_models`` for the node approximators and
+``learners.change_detection`` for the detector.
+
+Example:
+    >>> import numpy as np
+    >>> net = NestedNetwork(low=[0, 0], high=[1, 1], n_outputs=1, seed=0)
+    >>> net.predict_one(np.array([0.5, 0.5]))
+    array([0.])
+    >>> rng = np.random.default_rng(0)
+    >>> for x in rng.uniform(0, 1, (2000, 2)):
+    ...     net.learn_one(x, np.array([np.sin(3 * x[0]) * x[1]]))
+    >>> abs(net.predict_one(np.array([0.3, 0.7]))[0] - np.sin(0.9) * 0.7) < 0.01
+    True
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+
+from learners.base import check_box, check_vector
+from learners.change_detection import PageHinkleyBank
+from learners.nested_tree import NestedTree
+from learners.node_models import FeedForwardNodes, LinearNodes
+from learners.registry import register
+
+NODE_MODELS = ("linear", "ff")
+
+
+class NestedNetwork:
+    """Nested network with linear (default) or feed-forward node models.
+
+    Args:
+        low, high: the input box (input units); inputs outside it are clipped into it.
+        n_outputs: output dimension.
+        seed: seeds the feed-forward nets' initial weights (linear nodes use none).
+        max_depth: depth of the bins (a node has at most this depth).
+        node_model: "linear" (recursive least squares) or "ff" (5-hidden-unit tanh nets,
+            conjugate gradient); None = the class default.
+        split_threshold: absolute split level of a subspace's mean squared error, summed
+            over outputs (output units^2); None = relative.
+        split_threshold_relative: split level as a fraction of the total output variance
+            seen so far (used when ``split_threshold`` is None).
+        min_samples_split: stored samples a subspace needs to split; None = 2 (n + 1).
+        prior_variance: linear nodes' prior parameter variance (ridge towards the parent's
+            map with penalty 1 / prior_variance, in local coordinates).
+        forgetting: RLS forgetting factor in (0, 1].
+        max_samples: cap on stored samples (oldest evicted first).
+        chop: enable chop-down.
+        detector_delta, detector_threshold, detector_clip, detector_memory,
+        detector_warmup: the relative Page-Hinkley detector per node
+            (``learners.change_detection.PageHinkleyBank``).
+        ff_hidden, ff_retrain_every, ff_maxiter, ff_max_train: feed-forward nodes' hidden
+            units, samples between retrainings, CG iterations, and most recent samples a
+            retraining uses.
+    """
+
+    default_node_model = "linear"
+
+    def __init__(
+        self,
+        *,
+        low,
+        high,
+        n_outputs: int,
+        seed: int = 0,
+        max_depth: int = 6,
+        node_model: str | None = None,
+        split_threshold: float | None = None,
+        split_threshold_relative: float = 1e-3,
+        min_samples_split: int | None = None,
+        prior_variance: float = 100.0,
+        forgetting: float = 1.0,
+        max_samples: int = 100_000,
+        chop: bool = True,
+        detector_delta: float = 0.5,
+        detector_threshold: float = 50.0,
+        detector_clip: float = 10.0,
+        detector_memory: int = 500,
+        detector_warmup: int = 30,
+        ff_hidden: int = 5,
+        ff_retrain_every: int = 25,
+        ff_maxiter: int = 50,
+        ff_max_train: int = 2000,
+    ):
+        self.low, self.high, self.n_outputs, self.seed = low, high, n_outputs, seed
+        self.max_depth = max_depth
+        self.node_model = node_model
+        self.split_threshold = split_threshold
+        self.split_threshold_relative = split_threshold_relative
+        self.min_samples_split = min_samples_split
+        self.prior_variance = prior_variance
+        self.forgetting = forgetting
+        self.max_samples = max_samples
+        self.chop_down = chop
+        self.detector_delta = detector_delta
+        self.detector_threshold = detector_threshold
+        self.detector_clip = detector_clip
+        self.detector_memory = detector_memory
+        self.detector_warmup = detector_warmup
+        self.ff_hidden = ff_hidden
+        self.ff_retrain_every = ff_retrain_every
+        self.ff_maxiter = ff_maxiter
+        self.ff_max_train = ff_max_train
+        self._tree: NestedTree | None = None
+        self._n_clipped = 0
+        self._n_clipped_predict = 0
+
+    # -- state ------------------------------------------------------------------------
+
+    @property
+    def tree(self) -> NestedTree:
+        """The tree (created on first use)."""
+        if self._tree is None:
+            self._tree = self._build()
+        return self._tree
+
+    def _build(self) -> NestedTree:
+        low, high = check_box(self.low, self.high)
+        n_inputs, n_outputs = len(low), int(self.n_outputs)
+        if n_outputs < 1:
+            raise ValueError(f"n_outputs must be >= 1, got {self.n_outputs}")
+        if not 0 <= int(self.max_depth) <= 64:
+            raise ValueError(f"max_depth must be in [0, 64], got {self.max_depth}")
+        kind = self.node_model or self.default_node_model
+        if kind == "linear":
+            model = LinearNodes(
+                n_inputs, n_outputs, prior_variance=self.prior_variance, forgetting=self.forgetting
+            )
+            max_train = self.max_samples
+        elif kind == "ff":
+            model = FeedForwardNodes(
+                n_inputs,
+                n_outputs,
+                hidden=self.ff_hidden,
+                retrain_every=self.ff_retrain_every,
+                maxiter=self.ff_maxiter,
+                rng=np.random.default_rng(np.random.SeedSequence(self.seed)),
+            )
+            max_train = self.ff_max_train
+        else:
+            raise ValueError(f"node_model must be one of {NODE_MODELS}, got {kind!r}")
+        detectors = None
+        if self.chop_down:
+            detectors = PageHinkleyBank(
+                delta=self.detector_delta,
+                threshold=self.detector_threshold,
+                clip=self.detector_clip,
+                memory=self.detector_memory,
+                warmup=self.detector_warmup,
+            )
+        min_samples = self.min_samples_split
+        return NestedTree(
+            low,
+            high,
+            n_outputs,
+            model=model,
+            detectors=detectors,
+            max_depth=self.max_depth,
+            split_threshold=self.split_threshold,
+            split_threshold_relative=self.split_threshold_relative,
+            min_samples_split=2 * (n_inputs + 1) if min_samples is None else min_samples,
+            max_samples=self.max_samples,
+            max_train=max_train,
+        )
+
+    def _clipped(self, x) -> tuple[np.ndarray, bool]:
+        """``x`` validated (``check_vector``'s rules) and clipped into the box."""
+        tree = self.tree
+        array = np.array(x, dtype=np.float64)
+        # Fast path for the common good vector; check_vector words the error otherwise.
+        if array.shape != (tree.n_inputs,) or not np.isfinite(array).all():
+            check_vector(x, tree.n_inputs, "x")
+        if (array < tree.low).any() or (array > tree.high).any():
+            return np.minimum(np.maximum(array, tree.low), tree.high), True
+        return array, False
+
+    # -- the learner contract ---------------------------------------------------------
+
+    def predict_one(self, x: np.ndarray) -> np.ndarray:
+        """Prediction (n_outputs,) at ``x`` (n_inputs,); zeros before any learning."""
+        x, was_clipped = self._clipped(x)
+        self._n_clipped_predict += was_clipped
+        return self.tree.predict(x)
+
+    def learn_one(self, x: np.ndarray, y: np.ndarray) -> None:
+        """Learn one sample; raises ValueError (learner unchanged) on bad input."""
+        x, was_clipped = self._clipped(x)
+        y = np.array(y, dtype=np.float64)
+        if y.shape != (self.tree.n_outputs,) or not np.isfinite(y).all():
+            check_vector(y, self.tree.n_outputs, "y")
+        self._n_clipped += was_clipped
+        self.tree.learn(x, y)
+
+    def stats(self) -> dict[str, float]:
+        """Counts and sizes: nodes (total and by depth), bins, samples, memory, events."""
+        tree = self.tree
+        depths = np.bincount(
+            [tree.depth[n] for n in tree.live_nodes()], minlength=tree.max_depth + 1
+        )
+        result = {
+            "n_nodes": float(len(tree.node_of_key)),
+            "n_samples": float(tree.n_live),
+            "memory_bytes": float(self._memory_bytes()),
+            "n_bins": float(len(tree.bins)),
+            "n_learned": float(tree.time),
+            "n_splits": float(tree.n_splits),
+            "n_chops": float(tree.n_chops),
+            "n_clipped": float(self._n_clipped),
+            "n_clipped_predict": float(self._n_clipped_predict),
+            "max_depth_reached": float(np.flatnonzero(depths).max()),
+        }
+        result.update({f"nodes_depth_{d}": float(count) for d, count in enumerate(depths)})
+        return result
+
+    def _memory_bytes(self) -> int:
+        tree = self.tree
+        arrays = tree.sample_x.nbytes + tree.sample_y.nbytes + tree.sample_time.nbytes
+        detectors = 0 if tree.detectors is None else tree.detectors.nbytes
+        # Python containers, estimated per entry (exact sizing would cost a full scan):
+        # slot list 8 B/slot, a bin ~ 200 B (dict entries, list, link), a node ~ 600 B.
+        containers = 8 * len(tree.slot_bin) + 200 * len(tree.bins) + 600 * len(tree.depth)
+        return arrays + tree.model.nbytes + detectors + containers
+
+    @property
+    def events(self) -> list[dict[str, int]]:
+        """Chop-down events, oldest first: dicts with "sample" (learn count at the chop),
+        "depth", "nodes_removed" and "samples_dropped"."""
+        return self.tree.events
+
+    # -- extras -----------------------------------------------------------------------
+
+    def chop(self, x, depth: int | None = None, onset: int | None = None) -> dict[str, int]:
+        """Chop down by hand: the node at ``depth`` (None = deepest) on ``x``'s path,
+        dropping its region's samples learned at or before sample ``onset`` (None = all)."""
+        x, _ = self._clipped(x)
+        tree = self.tree
+        nodes = tree.path(tree.bin_key(x.tolist()))
+        node = nodes[-1] if depth is None else nodes[min(int(depth), len(nodes) - 1)]
+        return tree.chop(node, tree.time if onset is None else int(onset))
+
+    def save(self, path) -> None:
+        """Write the whole learner (hyperparameters and state) to ``path`` (pickle)."""
+        with open(path, "wb") as file:
+            pickle.dump(self, file, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @classmethod
+    def load(cls, path) -> NestedNetwork:
+        """Read a learner written by ``save`` (a pickle: load only files you trust)."""
+        with open(path, "rb") as file:
+            learner = pickle.load(file)
+        if not isinstance(learner, cls):
+            raise ValueError(f"{path} holds a {type(learner).__name__}, not a {cls.__name__}")
+        return learner
+
+
+class NestedFeedForward(NestedNetwork):
+    """The seed paper's nested feed-forward network: ``NestedNetwork`` with ff nodes."""
+
+    default_node_model = "ff"
+
+
+register(
+    "nested",
+    NestedNetwork,
+    "Nested network (seed paper): 2^n-ary tree of recursive-least-squares linear maps "
+    "with split on subspace error and Page-Hinkley chop-down.",
+)
+register(
+    "nested-ff",
+    NestedFeedForward,
+    "Nested feed-forward network (seed paper): the nested tree with 5-hidden-unit "
+    "conjugate-gradient nets per node.",
+)

@@ -1,0 +1,364 @@
+"""The nested network's tree: 2^n-ary box subdivision, bins of samples, split and chop-down.
+
+Geometry. With ``D = max_depth`` every dimension of the input box is cut into ``2^D`` equal
+cells by the edges ``edge(c) = low + (high - low) * c / 2^D`` (``edge(2^D) = high``); a
+node at depth d is a block of ``2^(D-d)`` cells per dimension, so a child's box is exactly
+its parent's index-th half-product (all boxes share the same edges, no rounding drift).
+A point's cell coordinates ``c_k`` give its whole index path at once: the child index at
+depth d has bit k set iff bit ``D-1-d`` of ``c_k`` is set (x_k >= that box's midpoint).
+The index path interleaved into one integer is the point's *bin key*; the key of its
+ancestor at depth d is ``bin_key >> n (D - d)``. Lookup is at most D dict probes.
+
+Bookkeeping. A bin (a depth-D cell holding at least one stored sample) is linked to the
+deepest existing node containing it; each node groups its bins by its child index, so a
+split moves exactly one group. Samples live in ring-buffer arrays (oldest evicted first
+at ``max_samples``); each bin lists its sample slots in arrival order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from learners.change_detection import PageHinkleyBank
+
+
+class NestedTree:
+    """Tree, bins and samples of one nested network (used through ``NestedNetwork``).
+
+    Args:
+        low, high: the input box (validated float vectors).
+        n_outputs: output dimension.
+        model: node approximators (``LinearNodes`` or ``FeedForwardNodes``).
+        detectors: change detectors per node, or None to disable chop-down.
+        max_depth: depth of the bins.
+        split_threshold: absolute split level of a subspace's mean squared error (summed
+            over outputs), or None to use ``split_threshold_relative`` x the total output
+            variance seen so far.
+        min_samples_split: stored samples a subspace needs before it may split.
+        max_samples: cap on stored samples.
+        max_train: most recent samples a refit (feed-forward retraining) uses.
+    """
+
+    def __init__(
+        self,
+        low,
+        high,
+        n_outputs,
+        *,
+        model,
+        detectors: PageHinkleyBank | None,
+        max_depth,
+        split_threshold,
+        split_threshold_relative,
+        min_samples_split,
+        max_samples,
+        max_train,
+    ):
+        self.low, self.high = low, high
+        self.n_inputs, self.n_outputs = len(low), int(n_outputs)
+        self.max_depth = int(max_depth)
+        self.n_children = 1 << self.n_inputs
+        self.model, self.detectors = model, detectors
+        self.split_threshold = split_threshold
+        self.split_threshold_relative = float(split_threshold_relative)
+        self.min_samples_split = int(min_samples_split)
+        self.max_samples = int(max_samples)
+        self.max_train = int(max_train)
+        n, depth = self.n_inputs, self.max_depth
+        self._cells = 1 << depth
+        self._low, self._width = low.tolist(), (high - low).tolist()
+        # spread[c]: the bits of c moved to positions 0, n, 2n, ... (interleaving table).
+        self._spread = [
+            sum(((c >> b) & 1) << (n * b) for b in range(depth)) for c in range(self._cells)
+        ]
+        self._shifts = [n * (depth - d) for d in range(depth + 1)]
+        # Nodes: parallel lists indexed by node id; ids of chopped nodes are reused.
+        self.node_of_key: dict[int, int] = {}
+        self.depth: list[int] = []
+        self.prefix: list[int] = []
+        self.parent: list[int] = []
+        self.children: list[dict[int, None]] = []
+        self.groups: list[dict[int, dict[int, None]]] = []  # child index -> bins (ordered)
+        self.split_stats: list[dict[int, list]] = []  # child index -> [sum, count, needed]
+        self._free: list[int] = []
+        # Bins and samples.
+        self.bins: dict[int, list[int]] = {}
+        self.bin_node: dict[int, int] = {}
+        self.sample_x = np.zeros((0, n))
+        self.sample_y = np.zeros((0, self.n_outputs))
+        self.sample_time = np.zeros(0, dtype=np.int64)
+        self.slot_bin: list[int | None] = []
+        self._write = 0
+        self.n_live = 0
+        self.time = 0
+        self.n_splits = self.n_chops = 0
+        self.events: list[dict[str, int]] = []
+        self._output_count = 0
+        self._output_mean = [0.0] * self.n_outputs
+        self._output_m2 = [0.0] * self.n_outputs
+        self._new_node(0, 0, -1)
+
+    # -- geometry ---------------------------------------------------------------------
+
+    def edges(self, cells: np.ndarray) -> np.ndarray:
+        """Coordinates of the cell edges ``cells`` (int array, last axis = dimension)."""
+        cells = np.asarray(cells)
+        edge = self.low + (self.high - self.low) * (cells / self._cells)
+        return np.where(cells >= self._cells, self.high, edge)
+
+    def prefix_cells(self, prefix: int, depth: int) -> np.ndarray:
+        """Per-dimension block coordinates (in units of 2^(D-depth) cells) of a path."""
+        n = self.n_inputs
+        return np.array(
+            [sum(((prefix >> (n * b + k)) & 1) << b for b in range(depth)) for k in range(n)]
+        )
+
+    def box(self, node: int) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) corners of ``node``'s box."""
+        block = 1 << (self.max_depth - self.depth[node])
+        cells = self.prefix_cells(self.prefix[node], self.depth[node]) * block
+        return self.edges(cells), self.edges(cells + block)
+
+    def bin_key(self, xs: list[float]) -> int:
+        """Bin key of a point already clipped into the box (a list of floats)."""
+        key, cells = 0, self._cells
+        for k, (value, low, width) in enumerate(zip(xs, self._low, self._width, strict=True)):
+            cell = min(int((value - low) / width * cells), cells - 1)
+            # The float division may land one cell off; the edges decide.
+            if cell > 0 and value < low + width * (cell / cells):
+                cell -= 1
+            elif cell < cells - 1 and value >= low + width * ((cell + 1) / cells):
+                cell += 1
+            key |= self._spread[cell] << k
+        return key
+
+    def path(self, bin_key: int) -> list[int]:
+        """Node ids from the root to the deepest existing node containing ``bin_key``."""
+        nodes, node_of_key, stride = [0], self.node_of_key, self.max_depth + 1
+        for d in range(1, stride):
+            node = node_of_key.get((bin_key >> self._shifts[d]) * stride + d)
+            if node is None:
+                break
+            nodes.append(node)
+        return nodes
+
+    def child_index(self, node: int, bin_key: int) -> int:
+        """Index of ``node``'s subspace that contains ``bin_key`` (0 at max depth)."""
+        d = self.depth[node]
+        if d == self.max_depth:
+            return 0
+        return (bin_key >> self._shifts[d + 1]) & (self.n_children - 1)
+
+    def key(self, node: int) -> int:
+        return self.prefix[node] * (self.max_depth + 1) + self.depth[node]
+
+    def live_nodes(self) -> list[int]:
+        return sorted(self.node_of_key.values())
+
+    # -- learning ---------------------------------------------------------------------
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Prediction of the deepest node containing ``x`` (clipped into the box)."""
+        return self.model.predict(self.path(self.bin_key(x.tolist()))[-1], x)
+
+    def learn(self, x: np.ndarray, y: np.ndarray) -> None:
+        """Learn one sample (``x`` clipped into the box, both validated)."""
+        self.time += 1
+        bin_key = self.bin_key(x.tolist())
+        nodes = self.path(bin_key)
+        squared_errors, due = self.model.learn_path(nodes, x, y)
+        errors = squared_errors.tolist()
+        self._track_outputs(y.tolist())
+        deepest = nodes[-1]
+        self._store(x, y, bin_key, deepest)
+        if self.detectors is not None:
+            fired = self.detectors.update(nodes, errors, self.time)
+            if fired >= 0:
+                # The shallowest alarm: its subtree holds every deeper one.
+                node = nodes[fired]
+                self.chop(node, self.detectors.onset(node))
+                return
+        for node in due:
+            self.model.fit(node, *self._node_samples(node, self.max_train))
+        if self.depth[deepest] < self.max_depth:
+            self._count_error(deepest, self.child_index(deepest, bin_key), errors[-1])
+
+    def _track_outputs(self, ys: list[float]) -> None:
+        self._output_count += 1
+        for k, value in enumerate(ys):
+            delta = value - self._output_mean[k]
+            self._output_mean[k] += delta / self._output_count
+            self._output_m2[k] += delta * (value - self._output_mean[k])
+
+    def threshold(self) -> float:
+        """Current split level of a subspace's mean squared error (output units^2)."""
+        if self.split_threshold is not None:
+            return float(self.split_threshold)
+        count = max(self._output_count, 1)
+        variance = sum(self._output_m2) / count
+        mean_square = sum(m * m for m in self._output_mean) + variance
+        # Constant outputs: a floor keeps rounding noise from splitting every subspace.
+        return self.split_threshold_relative * max(variance, 1e-9 * mean_square, 1e-300)
+
+    def _count_error(self, node: int, index: int, error: float) -> None:
+        stats = self.split_stats[node].get(index)
+        if stats is None:
+            stats = self.split_stats[node][index] = [0.0, 0, self.min_samples_split]
+        stats[0] += error
+        stats[1] += 1
+        if stats[1] >= stats[2] and stats[0] > self.threshold() * stats[1]:
+            self._consider_split(node, index, stats)
+
+    def _consider_split(self, node: int, index: int, stats: list) -> None:
+        """The running (prequential) error says split: confirm with the node's current
+        error on the stored samples of the subspace (the paper's E_node)."""
+        slots = self._slots(self.groups[node].get(index, {}))
+        if len(slots) >= self.min_samples_split:
+            inputs, outputs = self.sample_x[slots], self.sample_y[slots]
+            residual = self.model.predict_many(node, inputs) - outputs
+            if np.mean(np.sum(residual * residual, axis=1)) > self.threshold():
+                self._split(node, index, inputs, outputs)
+                return
+        # Next check after as many new samples as were checked: amortised O(1) per sample.
+        stats[0], stats[1], stats[2] = 0.0, 0, max(self.min_samples_split, len(slots))
+
+    def _split(self, node: int, index: int, inputs: np.ndarray, outputs: np.ndarray) -> None:
+        child = self._new_node(
+            self.depth[node] + 1, (self.prefix[node] << self.n_inputs) | index, node
+        )
+        del self.split_stats[node][index]
+        child_groups = self.groups[child]
+        for bin_key in self.groups[node].pop(index):
+            self.bin_node[bin_key] = child
+            child_groups.setdefault(self.child_index(child, bin_key), {})[bin_key] = None
+        self.model.fit(child, inputs, outputs)
+        self.n_splits += 1
+
+    def _new_node(self, depth: int, prefix: int, parent: int) -> int:
+        node = self._free.pop() if self._free else len(self.depth)
+        if node == len(self.depth):
+            for column in (self.depth, self.prefix, self.parent):
+                column.append(0)
+            self.children.append({})
+            self.groups.append({})
+            self.split_stats.append({})
+        self.depth[node], self.prefix[node], self.parent[node] = depth, prefix, parent
+        self.children[node], self.groups[node], self.split_stats[node] = {}, {}, {}
+        self.node_of_key[self.key(node)] = node
+        if parent >= 0:
+            self.children[parent][node] = None
+        self._reset_node(node)
+        return node
+
+    def _reset_node(self, node: int) -> None:
+        low, high = self.box(node)
+        self.model.ensure_capacity(node + 1)
+        self.model.init_node(node, self.parent[node], 0.5 * (low + high), 0.5 * (high - low))
+        if self.detectors is not None:
+            self.detectors.reset(node, self.time)
+
+    # -- samples ----------------------------------------------------------------------
+
+    def _store(self, x: np.ndarray, y: np.ndarray, bin_key: int, node: int) -> None:
+        slot = self._write
+        if slot == len(self.slot_bin):
+            self._grow_samples()
+        elif self.slot_bin[slot] is not None:
+            self._evict(slot)
+        self.sample_x[slot], self.sample_y[slot] = x, y
+        self.sample_time[slot] = self.time
+        self.slot_bin[slot] = bin_key
+        slots = self.bins.get(bin_key)
+        if slots is None:
+            slots = self.bins[bin_key] = []
+            self.bin_node[bin_key] = node
+            self.groups[node].setdefault(self.child_index(node, bin_key), {})[bin_key] = None
+        slots.append(slot)
+        self.n_live += 1
+        self._write = (slot + 1) % self.max_samples
+
+    def _grow_samples(self) -> None:
+        size = min(self.max_samples, max(64, 2 * len(self.slot_bin)))
+        for name in ("sample_x", "sample_y", "sample_time"):
+            old = getattr(self, name)
+            new = np.zeros((size, *old.shape[1:]), dtype=old.dtype)
+            new[: len(old)] = old
+            setattr(self, name, new)
+        self.slot_bin.extend([None] * (size - len(self.slot_bin)))
+
+    def _evict(self, slot: int) -> None:
+        bin_key = self.slot_bin[slot]
+        slots = self.bins[bin_key]
+        del slots[0]  # the globally oldest sample is the oldest of its bin
+        self.slot_bin[slot] = None
+        self.n_live -= 1
+        if not slots:
+            self._remove_bin(bin_key)
+
+    def _remove_bin(self, bin_key: int) -> None:
+        node = self.bin_node.pop(bin_key)
+        del self.bins[bin_key]
+        index = self.child_index(node, bin_key)
+        group = self.groups[node][index]
+        del group[bin_key]
+        if not group:
+            del self.groups[node][index]
+
+    def _slots(self, bin_keys) -> np.ndarray:
+        """Sample slots of the given bins, in arrival order (deterministic fits)."""
+        slots = np.array([s for b in bin_keys for s in self.bins[b]], dtype=np.int64)
+        return slots[np.argsort(self.sample_time[slots], kind="stable")]
+
+    def _node_samples(self, node: int, limit: int) -> tuple[np.ndarray, np.ndarray]:
+        """The newest ``limit`` samples of the bins linked to ``node``."""
+        slots = self._slots([b for group in self.groups[node].values() for b in group])
+        slots = slots[-limit:]
+        return self.sample_x[slots], self.sample_y[slots]
+
+    # -- chop-down --------------------------------------------------------------------
+
+    def subtree(self, node: int) -> list[int]:
+        """Descendants of ``node`` (not itself), in a canonical order."""
+        found, stack = [], sorted(self.children[node], reverse=True)
+        while stack:
+            child = stack.pop()
+            found.append(child)
+            stack.extend(sorted(self.children[child], reverse=True))
+        return found
+
+    def chop(self, node: int, onset: int) -> dict[str, int]:
+        """Remove ``node``'s subtree, drop its region's samples that arrived at or before
+        sample ``onset``, refit ``node`` from the rest and record the event."""
+        removed = self.subtree(node)
+        region = [b for n in [node, *removed] for group in self.groups[n].values() for b in group]
+        for child in removed:
+            del self.node_of_key[self.key(child)]
+            self.children[child], self.groups[child], self.split_stats[child] = {}, {}, {}
+            self.parent[child] = -1
+            self._free.append(child)
+        self.children[node], self.groups[node], self.split_stats[node] = {}, {}, {}
+        dropped = 0
+        for bin_key in region:
+            slots = self.bins[bin_key]
+            keep = [s for s in slots if self.sample_time[s] > onset]
+            for slot in slots[: len(slots) - len(keep)]:
+                self.slot_bin[slot] = None
+            dropped += len(slots) - len(keep)
+            if keep:
+                self.bins[bin_key] = keep
+                self.bin_node[bin_key] = node
+                self.groups[node].setdefault(self.child_index(node, bin_key), {})[bin_key] = None
+            else:
+                del self.bins[bin_key], self.bin_node[bin_key]
+        self.n_live -= dropped
+        self._reset_node(node)
+        self.model.fit(node, *self._node_samples(node, self.max_train))
+        event = {
+            "sample": self.time,
+            "depth": self.depth[node],
+            "nodes_removed": len(removed),
+            "samples_dropped": dropped,
+        }
+        self.events.append(event)
+        self.n_chops += 1
+        return event
