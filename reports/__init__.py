@@ -1,0 +1,70 @@
+"""Adaptation reports: read a results directory, score recovery, write the report.
+
+``build_report(results_dir)`` writes, into ``<results_dir>/report/``:
+
+- ``report.html``: self-contained (figures embedded), readable without a server;
+- ``report.md``: the same content in Markdown, linking ``figures/*.png``;
+- ``summary.csv``: one row per scenario x learner x drift x metric, with CI;
+- ``figures/*.png`` and ``figures/*.svg``.
+
+Modules: ``metrics`` (the exact definitions), ``statistics`` (over seeds), ``load`` (the
+results store), ``tables`` (metrics of all cells, summaries, rankings), ``figures``,
+``paper`` (the seed paper's claims), ``document`` (the report's content) and ``render``
+(HTML and Markdown). Reports read results only; they never import plants or Drake.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from reports.load import ReportError, Results, load_results
+from reports.metrics import RecoveryCriterion
+
+__all__ = ["RecoveryCriterion", "ReportError", "Results", "build_report", "load_results"]
+
+#: Sub-directory of the results directory that receives the report.
+REPORT_DIRECTORY = "report"
+
+
+def build_report(
+    results_dir: str | Path,
+    *,
+    out: str | Path | None = None,
+    paper: bool | None = None,
+    criterion: RecoveryCriterion | None = None,
+) -> Path:
+    """Build the adaptation report of a results directory; returns the path of report.html.
+
+    Args:
+        results_dir: directory written by `testbed run` (a partial run is fine).
+        out: where to write; default ``<results_dir>/report``.
+        paper: include the seed-paper comparison; default: when the suite is ``paper``.
+        criterion: recovery criterion (W, rho, delta); default W = 25, rho = 0.25,
+            delta = 0.5 mm.
+
+    Raises:
+        ReportError: not a results directory, or no completed cell.
+    """
+    # Imported here so that `from reports import ReportError` stays cheap for the CLI.
+    from reports import document, figures, render, tables
+
+    criterion = criterion or RecoveryCriterion()
+    results = load_results(results_dir)
+    out = Path(out) if out is not None else results.directory / REPORT_DIRECTORY
+    figures_dir = out / "figures"
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    for stale in [*figures_dir.glob("*.png"), *figures_dir.glob("*.svg")]:
+        stale.unlink()  # figures of cells that no longer exist must not linger
+    observations = tables.all_observations(results, criterion)
+    summaries = tables.summarize_observations(observations)
+    tables.write_summary_csv(summaries, out / "summary.csv")
+    figure_files, notes = figures.build_figures(results, observations, summaries, figures_dir)
+    if paper is None:
+        paper = results.suite == "paper"
+    title, blocks = document.build_document(
+        results, observations, summaries, figure_files, notes, paper=paper, criterion=criterion
+    )
+    (out / "report.md").write_text(render.to_markdown(title, blocks), encoding="utf-8")
+    html_path = out / "report.html"
+    html_path.write_text(render.to_html(title, blocks), encoding="utf-8")
+    return html_path

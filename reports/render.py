@@ -1,0 +1,178 @@
+"""A small document model and its two renderings: self-contained HTML and Markdown.
+
+The report's content is built once as a list of blocks (``reports.document``); this module
+only turns blocks into text, so the HTML and the Markdown always say the same thing.
+HTML embeds every figure as a base64 PNG, so ``report.html`` reads without a server and
+without the figures directory; Markdown links the PNGs next to it.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from dataclasses import dataclass
+from pathlib import Path
+
+from reports.figures import FigureFile
+
+
+@dataclass(frozen=True)
+class Heading:
+    level: int
+    text: str
+    anchor: str = ""
+
+
+@dataclass(frozen=True)
+class Paragraph:
+    text: str
+    emphasis: str = ""  # "" or "warning"
+
+
+@dataclass(frozen=True)
+class Table:
+    headers: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    caption: str = ""
+
+
+@dataclass(frozen=True)
+class FigureBlock:
+    figure: FigureFile
+
+
+@dataclass(frozen=True)
+class Preformatted:
+    text: str
+    summary: str = ""  # collapsed under this summary line when given
+
+
+@dataclass(frozen=True)
+class BulletList:
+    items: tuple[str, ...]
+
+
+Block = Heading | Paragraph | Table | FigureBlock | Preformatted | BulletList
+
+CSS = """
+body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; max-width: 1150px;
+       margin: 1.5em auto; padding: 0 1em; color: #222; line-height: 1.45; }
+h1 { border-bottom: 2px solid #444; padding-bottom: .2em; }
+h2 { border-bottom: 1px solid #bbb; margin-top: 2em; }
+table { border-collapse: collapse; margin: .8em 0; font-size: 0.88em; }
+th, td { border: 1px solid #ccc; padding: .25em .55em; text-align: left; vertical-align: top; }
+th { background: #f0f0f0; }
+tr:nth-child(even) td { background: #fafafa; }
+caption { caption-side: top; text-align: left; font-style: italic; padding-bottom: .3em; }
+figure { margin: 1.2em 0; }
+figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: .88em; color: #444; }
+pre { background: #f6f6f6; padding: .7em; overflow-x: auto; font-size: .82em; }
+.warning { background: #fff4e0; border-left: 4px solid #e0a020; padding: .4em .8em; }
+.verdict-agrees { color: #17692a; font-weight: bold; }
+.verdict-disagrees { color: #a01818; font-weight: bold; }
+nav ul { columns: 2; }
+"""
+
+
+def _cell_html(text: str) -> str:
+    escaped = html.escape(text)
+    if text in ("agrees", "disagrees"):
+        return f'<span class="verdict-{text}">{escaped}</span>'
+    return escaped
+
+
+def to_html(title: str, blocks: list[Block]) -> str:
+    """The whole report as one self-contained HTML page (figures inlined as base64 PNG)."""
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>{html.escape(title)}</title>",
+        f"<style>{CSS}</style></head><body>",
+    ]
+    contents = [b for b in blocks if isinstance(b, Heading) and b.level == 2 and b.anchor]
+    for block in blocks:
+        if isinstance(block, Heading):
+            anchor = f' id="{html.escape(block.anchor)}"' if block.anchor else ""
+            parts.append(f"<h{block.level}{anchor}>{html.escape(block.text)}</h{block.level}>")
+            if block.level == 1 and contents:
+                items = "".join(
+                    f'<li><a href="#{html.escape(h.anchor)}">{html.escape(h.text)}</a></li>'
+                    for h in contents
+                )
+                parts.append(f"<nav><ul>{items}</ul></nav>")
+        elif isinstance(block, Paragraph):
+            css = f' class="{block.emphasis}"' if block.emphasis else ""
+            parts.append(f"<p{css}>{html.escape(block.text)}</p>")
+        elif isinstance(block, BulletList):
+            items = "".join(f"<li>{html.escape(item)}</li>" for item in block.items)
+            parts.append(f"<ul>{items}</ul>")
+        elif isinstance(block, Table):
+            caption = f"<caption>{html.escape(block.caption)}</caption>" if block.caption else ""
+            head = "".join(f"<th>{html.escape(h)}</th>" for h in block.headers)
+            body = "".join(
+                "<tr>" + "".join(f"<td>{_cell_html(c)}</td>" for c in row) + "</tr>"
+                for row in block.rows
+            )
+            parts.append(
+                f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+            )
+        elif isinstance(block, FigureBlock):
+            figure = block.figure
+            data = base64.b64encode(figure.png.read_bytes()).decode("ascii")
+            parts.append(
+                f'<figure id="fig-{html.escape(figure.name)}">'
+                f'<img src="data:image/png;base64,{data}" alt="{html.escape(figure.title)}">'
+                f"<figcaption><b>{html.escape(figure.title)}.</b> {html.escape(figure.caption)} "
+                f"(files: figures/{html.escape(figure.png.name)}, "
+                f"figures/{html.escape(figure.svg.name)})</figcaption></figure>"
+            )
+        elif isinstance(block, Preformatted):
+            pre = f"<pre>{html.escape(block.text)}</pre>"
+            if block.summary:
+                pre = f"<details><summary>{html.escape(block.summary)}</summary>{pre}</details>"
+            parts.append(pre)
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def _md_cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def to_markdown(title: str, blocks: list[Block], figures_relative: str = "figures") -> str:
+    """The whole report as Markdown; figures link to ``figures_relative``/<name>.png."""
+    lines: list[str] = []
+    for block in blocks:
+        if isinstance(block, Heading):
+            lines += [f"{'#' * block.level} {block.text}", ""]
+        elif isinstance(block, Paragraph):
+            prefix = "> **Note:** " if block.emphasis == "warning" else ""
+            lines += [prefix + block.text, ""]
+        elif isinstance(block, BulletList):
+            lines += [f"- {item}" for item in block.items] + [""]
+        elif isinstance(block, Table):
+            if block.caption:
+                lines += [f"*{block.caption}*", ""]
+            lines.append("| " + " | ".join(_md_cell(h) for h in block.headers) + " |")
+            lines.append("|" + "---|" * len(block.headers))
+            lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in block.rows]
+            lines.append("")
+        elif isinstance(block, FigureBlock):
+            figure = block.figure
+            path = Path(figures_relative) / figure.png.name
+            lines += [
+                f"![{figure.title}]({path.as_posix()})",
+                "",
+                f"*{figure.title}.* {figure.caption} (SVG: {figures_relative}/{figure.svg.name})",
+                "",
+            ]
+        elif isinstance(block, Preformatted):
+            if block.summary:
+                lines += [f"<details><summary>{html.escape(block.summary)}</summary>", ""]
+            lines += ["```", block.text.rstrip("\n"), "```", ""]
+            if block.summary:
+                lines += ["</details>", ""]
+    if not lines or not lines[0].startswith("# "):
+        lines = [f"# {title}", "", *lines]
+    return "\n".join(lines)
