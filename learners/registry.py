@@ -7,6 +7,7 @@ to the user's own class (``mypackage.module:MyLearner``); both resolve here.
 from __future__ import annotations
 
 import importlib
+import inspect
 from dataclasses import dataclass
 
 from learners.base import missing_contract
@@ -26,9 +27,9 @@ _REGISTRY: dict[str, LearnerEntry] = {}
 
 def register(name: str, cls: type, description: str) -> None:
     """Register ``cls`` under ``name``. Re-registering a name with another class is an error."""
-    missing = missing_contract(cls)
-    if missing:
-        raise TypeError(f"{cls.__name__} lacks learner methods: {', '.join(missing)}")
+    problems = contract_problems(cls)
+    if problems:
+        raise TypeError(f"{cls!r} is not a learner class: {'; '.join(problems)}")
     existing = _REGISTRY.get(name)
     if existing is not None and existing.cls is not cls:
         raise ValueError(f"learner name {name!r} is already registered to {existing.cls}")
@@ -62,15 +63,64 @@ def resolve(name: str) -> type:
     cls = getattr(module, attribute, None)
     if cls is None:
         raise ValueError(f"module {module_name!r} has no attribute {attribute!r}")
-    missing = missing_contract(cls)
-    if missing:
-        raise ValueError(
-            f"{name} does not satisfy the learner contract: missing {', '.join(missing)}"
-        )
+    problems = contract_problems(cls)
+    if problems:
+        raise ValueError(f"{name} does not satisfy the learner contract: {'; '.join(problems)}")
     return cls
 
 
+#: Keyword arguments every learner constructor takes besides its hyperparameters.
+CONSTRUCTOR_KEYWORDS = ("low", "high", "n_outputs", "seed")
+
+
+def _accepts_any_keyword(signature: inspect.Signature) -> bool:
+    return any(p.kind is inspect.Parameter.VAR_KEYWORD for p in signature.parameters.values())
+
+
+def contract_problems(cls) -> list[str]:
+    """What keeps ``cls`` from being a learner class, in words (empty when nothing does).
+
+    Checks that it is a class, has the contract methods and that its constructor accepts the
+    keywords ``low``, ``high``, ``n_outputs`` and ``seed``.
+    """
+    if not isinstance(cls, type):
+        return [f"{cls!r} is not a class"]
+    problems = []
+    missing = missing_contract(cls)
+    if missing:
+        problems.append(f"missing {', '.join(missing)}")
+    signature = inspect.signature(cls)
+    if not _accepts_any_keyword(signature):
+        absent = [k for k in CONSTRUCTOR_KEYWORDS if k not in signature.parameters]
+        if absent:
+            problems.append(f"constructor does not accept {', '.join(absent)}")
+    return problems
+
+
+def hyperparameter_defaults(cls) -> dict[str, object]:
+    """A learner class's hyperparameters and their defaults (constructor keywords other than
+    ``low``, ``high``, ``n_outputs`` and ``seed``; ``inspect.Parameter.empty`` when required)."""
+    return {
+        name: parameter.default
+        for name, parameter in inspect.signature(cls).parameters.items()
+        if name not in CONSTRUCTOR_KEYWORDS and parameter.kind is not inspect.Parameter.VAR_KEYWORD
+    }
+
+
 def make_learner(name: str, *, low, high, n_outputs: int, seed: int, **hyperparameters):
-    """Construct a learner by name or import path with the given box, outputs and seed."""
+    """Construct a learner by name or import path with the given box, outputs and seed.
+
+    Raises:
+        ValueError: unknown learner, or a hyperparameter the learner does not take (the
+            message lists the ones it does take).
+    """
     cls = resolve(name)
+    if not _accepts_any_keyword(inspect.signature(cls)):
+        known = hyperparameter_defaults(cls)
+        unknown = sorted(set(hyperparameters) - set(known))
+        if unknown:
+            raise ValueError(
+                f"learner {name!r} has no hyperparameter {', '.join(unknown)}; "
+                f"it takes: {', '.join(known) or 'none'}"
+            )
     return cls(low=low, high=high, n_outputs=n_outputs, seed=seed, **hyperparameters)

@@ -1,0 +1,179 @@
+"""River adapter: any River regressor as a learner, one model per output.
+
+River (https://riverml.xyz) is an optional extra (``pip install 'oscar-testbed[river]'``; the
+``test`` extra installs it too). Without it this module still imports, but the adapter is not
+registered and constructing it raises ImportError. Registered as ``river-hatr``: River's
+drift-aware ``HoeffdingAdaptiveTreeRegressor`` (ADWIN in every node swaps in a fresh subtree
+when a node's error changes), with River's defaults except a shorter grace period. Any other
+River regressor plugs in through :class:`RiverRegressor` and its ``model`` hyperparameter, e.g.
+``learners.river_adapter:RiverRegressor`` with ``model="river.forest:ARFRegressor"``.
+
+River models take dicts; the adapter feeds ``{i: z_i}`` with the input normalised by the box,
+``z = 2 (x - low) / (high - low) - 1``, so linear leaf models see inputs of one scale.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from collections.abc import Mapping
+
+import numpy as np
+
+from learners.base import check_box, check_vector
+from learners.registry import register
+
+try:
+    import river
+except ImportError:  # optional extra: without it the adapter is simply not registered
+    river = None
+
+DEFAULT_MODEL = "river.tree:HoeffdingAdaptiveTreeRegressor"
+
+
+def _import_model_class(path: str) -> type:
+    """The class at ``package.module:Class`` (or ``package.module.Class``)."""
+    module_name, separator, attribute = path.partition(":")
+    if not separator:
+        module_name, _, attribute = path.rpartition(".")
+    try:
+        return getattr(importlib.import_module(module_name), attribute)
+    except (ImportError, AttributeError, ValueError) as error:
+        raise ValueError(f"cannot import River model {path!r}: {error}") from error
+
+
+class RiverRegressor:
+    """Wraps a River regressor; one clone per output dimension.
+
+    Args:
+        low, high: the input box (any units); inputs are normalised by it internally.
+        n_outputs: length of the output vector (one River model each).
+        seed: when the model is given as an import path and its class takes a ``seed``, output
+            k's model gets a seed derived from this one (``numpy.random.SeedSequence``).
+        model: an import path to a River regressor class (``package.module:Class``), or a River
+            regressor instance, which is cloned (``clone()``, keeping its own parameters,
+            seed included) once per output.
+        model_params: keyword arguments for the class (a mapping, or None for River's defaults);
+            ignored when ``model`` is an instance.
+    """
+
+    def __init__(
+        self,
+        *,
+        low,
+        high,
+        n_outputs: int,
+        seed: int = 0,
+        model=DEFAULT_MODEL,
+        model_params: Mapping | None = None,
+    ) -> None:
+        if river is None:
+            raise ImportError("the River adapter needs River: pip install 'oscar-testbed[river]'")
+        self.low, self.high = check_box(low, high)
+        self.n_outputs = int(n_outputs)
+        self.seed = seed
+        if not isinstance(model, str) and not callable(getattr(model, "clone", None)):
+            raise TypeError(f"model must be an import path or a River estimator, got {model!r}")
+        self.model = model
+        self.model_params = None if model_params is None else dict(model_params)
+        self.n_learned = 0
+        self._models: list | None = None
+
+    @property
+    def n_inputs(self) -> int:
+        return self.low.size
+
+    def _ensure_state(self) -> None:
+        if self._models is not None:
+            return
+        if not isinstance(self.model, str):
+            self._models = [self.model.clone() for _ in range(self.n_outputs)]
+            return
+        cls = _import_model_class(self.model)
+        params = dict(self.model_params or {})
+        takes_seed = "seed" in inspect.signature(cls).parameters and "seed" not in params
+        children = np.random.SeedSequence(self.seed).spawn(self.n_outputs)
+        models = []
+        for child in children:
+            seeded = {"seed": int(child.generate_state(1)[0])} if takes_seed else {}
+            models.append(cls(**params, **seeded))
+        self._models = models
+
+    def _features(self, x) -> dict[int, float]:
+        z = 2.0 * (check_vector(x, self.n_inputs, "x") - self.low) / (self.high - self.low) - 1.0
+        return {i: float(value) for i, value in enumerate(z)}
+
+    def predict_one(self, x) -> np.ndarray:
+        """The per-output models' predictions; shape (n_outputs,)."""
+        features = self._features(x)
+        self._ensure_state()
+        # River regressors return None or 0.0 before learning; report 0.0 for both.
+        values = [model.predict_one(features) for model in self._models]
+        return np.array([0.0 if v is None else float(v) for v in values])
+
+    def learn_one(self, x, y) -> None:
+        """One ``learn_one`` on each output's model."""
+        features = self._features(x)
+        target = check_vector(y, self.n_outputs, "y")
+        self._ensure_state()
+        for model, value in zip(self._models, target, strict=True):
+            model.learn_one(features, float(value))
+        self.n_learned += 1
+
+    def stats(self) -> dict[str, float]:
+        """Tree nodes summed over outputs (1 per model for non-trees), memory, samples seen.
+
+        River models store no samples (n_samples is 0); ``memory_bytes`` is River's own
+        estimate (``_raw_memory_usage``), which walks the model, so it costs about a
+        millisecond for a grown tree.
+        """
+        self._ensure_state()
+        nodes = sum(float(getattr(model, "n_nodes", 1) or 1) for model in self._models)
+        memory = sum(float(getattr(model, "_raw_memory_usage", 0)) for model in self._models)
+        return {
+            "n_nodes": nodes,
+            "n_samples": 0.0,
+            "memory_bytes": memory,
+            "n_learned": float(self.n_learned),
+        }
+
+
+class HoeffdingAdaptiveTreeLearner(RiverRegressor):
+    """River's ``HoeffdingAdaptiveTreeRegressor``, one per output (registered as ``river-hatr``).
+
+    Args:
+        low, high, n_outputs, seed: as for :class:`RiverRegressor`.
+        grace_period: samples a leaf sees between split attempts. River's default (200) needs
+            tens of thousands of samples on the test functions here; the reach task gives a few
+            thousand, so the default is 50.
+        model_params: further ``HoeffdingAdaptiveTreeRegressor`` keyword arguments (or None).
+    """
+
+    def __init__(
+        self,
+        *,
+        low,
+        high,
+        n_outputs: int,
+        seed: int = 0,
+        grace_period: int = 50,
+        model_params: Mapping | None = None,
+    ) -> None:
+        params = {"grace_period": int(grace_period), **dict(model_params or {})}
+        super().__init__(
+            low=low,
+            high=high,
+            n_outputs=n_outputs,
+            seed=seed,
+            model=DEFAULT_MODEL,
+            model_params=params,
+        )
+        self.grace_period = int(grace_period)
+
+
+if river is not None:
+    register(
+        "river-hatr",
+        HoeffdingAdaptiveTreeLearner,
+        "River HoeffdingAdaptiveTreeRegressor (drift-aware tree), one per output",
+    )
