@@ -1,7 +1,7 @@
 """testbed: run scenario suites on the OSCAR-6 plant and write adaptation reports.
 
-Subcommands: run, report, validate, list, show. Exit code 2 means a user error (bad file,
-bad argument); 1 means some cell failed.
+Subcommands: run, report, validate, list, show. Exit codes: 0 success, 1 some cell failed,
+2 user error (bad file or argument), 130 interrupted (finished cells are kept).
 """
 
 from __future__ import annotations
@@ -48,9 +48,116 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _load_or_fail(reference: str):
+    from scenarios import SuiteError, load_suite
+
+    try:
+        return load_suite(reference)
+    except SuiteError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return None
+
+
+def _cmd_run(args) -> int:
+    from testbed.runner import run_suite
+
+    suite = _load_or_fail(args.suite)
+    if suite is None:
+        return USER_ERROR
+    if args.workers is not None and args.workers < 1:
+        print("error: --workers must be >= 1", file=sys.stderr)
+        return USER_ERROR
+    out = args.out or f"results/{suite.name}"
+    camera = "fast" if args.fast_camera else None
+    if not args.quiet:
+        print(f"suite {suite.name}: {suite.describe_size()}; results in {out}")
+    summary = run_suite(suite, out, workers=args.workers, scheduler=args.scheduler,
+                        force=args.force, quiet=args.quiet, camera=camera)  # fmt: skip
+    print(f"{len(summary.computed)} cells computed, {len(summary.skipped)} already stored, "
+          f"{len(summary.failed)} failed; results: {out}")  # fmt: skip
+    for cell in summary.failed:
+        print(f"  failed: {cell} (traceback in {out}/failures/{cell}.json)", file=sys.stderr)
+    if summary.interrupted:
+        print("interrupted: finished cells are stored; run again to resume", file=sys.stderr)
+        return 130
+    if not args.no_report:
+        code = _cmd_report(argparse.Namespace(results=out))
+        if code:
+            return code
+    return 1 if summary.failed else 0
+
+
+def _cmd_show(args) -> int:
+    import numpy as np
+
+    from plants.parameters import NOMINAL
+    from testbed.show import write_show_images
+
+    params = NOMINAL
+    if args.suite is not None:
+        suite = _load_or_fail(args.suite)
+        if suite is None:
+            return USER_ERROR
+        scenarios = {scenario.name: scenario for scenario in suite.scenarios}
+        if args.scenario not in scenarios:
+            print(f"error: --scenario must be one of {sorted(scenarios)}", file=sys.stderr)
+            return USER_ERROR
+        if not 0 <= args.trial < suite.trials:
+            print(f"error: --trial must be in [0, {suite.trials})", file=sys.stderr)
+            return USER_ERROR
+        sequence = scenarios[args.scenario].parameters(args.trial + 1, suite.scenario_seed(0))
+        params = sequence[args.trial]
+    joints = None if args.q is None else np.radians(args.q)
+    target = None
+    if args.target is not None:
+        from plants.model import TARGET_THICKNESS
+
+        target = np.array([*args.target, TARGET_THICKNESS])
+    try:
+        paths = write_show_images(args.out, joint_positions=joints, params=params, target=target)
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return USER_ERROR
+    for name, path in paths.items():
+        print(f"{name}: {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="testbed", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
+
+    run = commands.add_parser("run", help="run a suite's cells and build its report")
+    run.add_argument("suite", help="suite YAML file or shipped suite name (see `testbed list`)")
+    run.add_argument("--out", help="results directory (default: results/<suite name>)")
+    run.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    run.add_argument(
+        "--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786 (dask extra)"
+    )
+    run.add_argument(
+        "--fast-camera",
+        action="store_true",
+        help="analytic pinhole camera instead of rendering (~10x cheaper per step)",
+    )
+    run.add_argument("--force", action="store_true", help="recompute cells already stored")
+    run.add_argument("--quiet", action="store_true", help="no progress bars")
+    run.add_argument("--no-report", action="store_true", help="do not build the report")
+    run.set_defaults(handler=_cmd_run)
+
+    show = commands.add_parser("show", help="write the wrist image and a side view as PNG")
+    show.add_argument("--out", default="show", help="output directory (default: show/)")
+    show.add_argument(
+        "--q", type=float, nargs=3, metavar=("T1", "T2", "T3"),
+        help="true theta1..theta3 in degrees (default: 0.2 m above the target)",
+    )  # fmt: skip
+    show.add_argument(
+        "--target", type=float, nargs=2, metavar=("X", "Y"),
+        help="target position on the table, metres (default: 0.5 0)",
+    )  # fmt: skip
+    show.add_argument("--suite", help="take the plant parameters from this suite ...")
+    show.add_argument("--scenario", help="... and this scenario of it ...")
+    show.add_argument("--trial", type=int, default=0, help="... at this trial (default 0)")
+    show.set_defaults(handler=_cmd_show)
 
     validate = commands.add_parser("validate", help="check a suite file; exit 0 or 2")
     validate.add_argument("suite", help="suite YAML file or shipped suite name")
