@@ -333,17 +333,34 @@ def _check_suite(suite: Suite, located: list[_Located], source: Source) -> None:
             for schedule_field in dataclasses.fields(schedule):
                 value = getattr(schedule, schedule_field.name)
                 if schedule_field.metadata.get("unit") == "trial" and value >= suite.trials:
-                    raise item.source.error(
+                    raise _scenario_error(
+                        item,
                         (*item.path, "perturbations", number, "schedule", schedule_field.name),
                         f"expected a trial < {suite.trials} (the suite's trials), got {value}",
+                        source,
+                        index,
                     )
         for seed_index in range(suite.seeds):
             try:
                 item.scenario.parameters(suite.trials, suite.scenario_seed(seed_index))
             except ValueError as error:
-                raise item.source.error(
-                    item.path, f"gives an invalid plant (seed index {seed_index}): {error}"
+                raise _scenario_error(
+                    item,
+                    item.path,
+                    f"gives an invalid plant (seed index {seed_index}): {error}",
+                    source,
+                    index,
                 ) from None
+
+
+def _scenario_error(
+    item: _Located, path: tuple, message: str, suite_source: Source, index: int
+) -> SuiteError:
+    """An error in a scenario, located where it is defined (and where it is included)."""
+    if item.source is not suite_source:
+        line = suite_source.line(("scenarios", index))
+        message += f" (scenario included by {suite_source.file}:{line}: scenarios[{index}])"
+    return item.source.error(path, message)
 
 
 def _load_source(source: Source) -> Suite:
