@@ -1,0 +1,212 @@
+"""The wrist camera: rendered observations against the analytic projection, and edge cases.
+
+Measured while writing these (nominal 128 px, heights 0.10-0.16 m, 300 poses): rendered
+vs analytic centroid within 0.15 px and area within 1.5 % (the limit is 0.5 px and 2 %).
+Smaller discs (300-600 px) reach 3 % from pixel quantisation alone, so the random poses
+keep the disc above 600 px.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from plants.camera import (
+    NOT_VISIBLE,
+    RIM_POINTS,
+    image_centre,
+    observation_from_labels,
+    project_disc,
+)
+from plants.model import JOINT_LIMITS, TARGET_THICKNESS
+from plants.parameters import NOMINAL, focal_length_for
+
+CENTROID_TOLERANCE = 0.5  # pixels
+AREA_TOLERANCE = 0.02  # relative
+MIN_AREA = 600.0  # pixels; see the module docstring
+
+
+def assert_agree(rendered, fast, context=""):
+    """Rendered and analytic observations agree within the design's tolerances."""
+    assert rendered.visible and fast.visible, context
+    assert abs(rendered.x - fast.x) <= CENTROID_TOLERANCE, (rendered, fast, context)
+    assert abs(rendered.y - fast.y) <= CENTROID_TOLERANCE, (rendered, fast, context)
+    assert abs(rendered.area / fast.area - 1.0) <= AREA_TOLERANCE, (rendered, fast, context)
+
+
+def unclipped_poses(plant, reach_pose, rng, count, min_area=MIN_AREA, **pose_options):
+    """Yield ``count`` random poses (already applied) whose analytic disc is in full view."""
+    found = 0
+    for _ in range(20 * count):
+        p_WT, q = reach_pose(rng, **pose_options)
+        plant.place_target(p_WT)
+        plant.set_joint_positions(q)
+        fast = plant.observe_fast()
+        if fast.visible and not fast.clipped and fast.area >= min_area:
+            found += 1
+            yield fast
+            if found == count:
+                return
+    raise AssertionError(f"only {found} of {count} visible poses found")
+
+
+def test_rendered_matches_analytic_projection_over_random_poses(rendered_plant, reach_pose):
+    rng = np.random.default_rng(20240611)
+    area_ratios = []
+    for count, fast in enumerate(unclipped_poses(rendered_plant, reach_pose, rng, 60)):
+        rendered = rendered_plant.observe()
+        assert not rendered.clipped
+        assert_agree(rendered, fast, f"pose {count}")
+        area_ratios.append(rendered.area / fast.area)
+    # Pixel quantisation averages out; a systematic error (a thick disc's side wall, a
+    # wrong focal length) would not.
+    assert abs(np.mean(area_ratios) - 1.0) < 0.005
+
+
+PERTURBED = {
+    "link-lengths": NOMINAL.replace(forearm=0.44, upper_arm=0.37, shoulder_height=0.47),
+    "mount": NOMINAL.replace(
+        camera_mount_rpy=(0.06, -0.05, 0.4), camera_mount_offset=(0.01, -0.01, 0.0)
+    ),
+    "encoders": NOMINAL.replace(encoder_offsets=(0.05, 0.04, -0.03, 0.02, -0.04, 0.1)),
+    "intrinsics": NOMINAL.replace(
+        principal_point_shift=(4.0, -3.0), focal_length=NOMINAL.focal_length * 1.2
+    ),
+    "disc-and-wrist": NOMINAL.replace(target_radius=0.03, wrist_to_camera=0.12),
+    "image-size": NOMINAL.replace(
+        image_width=96, image_height=80, focal_length=focal_length_for(1.0, 80)
+    ),
+}
+
+
+@pytest.mark.parametrize("params", PERTURBED.values(), ids=PERTURBED.keys())
+def test_rendered_matches_analytic_projection_under_perturbed_parameters(
+    rendered_plant, reach_pose, params
+):
+    # Every run-time parameter reaches the renderer (sensor mount, intrinsics, image size,
+    # disc shape) and the analytic camera alike.
+    rendered_plant.set_parameters(params)
+    rng = np.random.default_rng(7)
+    for fast in unclipped_poses(rendered_plant, reach_pose, rng, 8, heights=(0.10, 0.14)):
+        rendered = rendered_plant.observe()
+        assert_agree(rendered, fast, str(params))
+        assert rendered_plant.label_image().shape == (params.image_height, params.image_width)
+
+
+@pytest.mark.parametrize(("size", "target_radius"), [(64, 0.035), (256, 0.02)])
+def test_rendered_matches_analytic_projection_at_other_resolutions(
+    rendered_plant, reach_pose, size, target_radius
+):
+    # At 64 px a 2 cm disc covers too few pixels for 2 % (quantisation): a bigger disc.
+    params = NOMINAL.replace(
+        image_width=size,
+        image_height=size,
+        focal_length=focal_length_for(math.radians(60), size),
+        target_radius=target_radius,
+    )
+    rendered_plant.set_parameters(params)
+    rng = np.random.default_rng(size)
+    for fast in unclipped_poses(rendered_plant, reach_pose, rng, 8):
+        assert_agree(rendered_plant.observe(), fast, f"{size} px")
+
+
+@pytest.mark.parametrize("edge", ["left", "right", "top", "bottom"])
+def test_clipped_disc_matches_analytic_projection_at_every_edge(rendered_plant, edge):
+    # A disc straddling the border: the analytic clip rectangle must be the image's true
+    # extent (pixel i covers [i, i + 1] in Drake's convention), on both sides alike.
+    plant = rendered_plant
+    height = 0.12
+    target = np.array([0.5, 0.0, TARGET_THICKNESS])
+    plant.set_joint_positions(plant.pose_above(target, height))
+    f = NOMINAL.focal_length
+    # Image +x is world -y and image +y is world -x at theta1 = 0 (see test_kinematics).
+    shift_px = 58.0
+    image_direction = {"left": (-1, 0), "right": (1, 0), "top": (0, -1), "bottom": (0, 1)}[edge]
+    offset = shift_px * height / f * np.array(image_direction)
+    plant.place_target(target + np.array([-offset[1], -offset[0], 0.0]))
+    rendered, fast = plant.observe(), plant.observe_fast()
+    assert rendered.clipped and fast.clipped
+    assert 0.3 * math.pi * (f * NOMINAL.target_radius / height) ** 2 < fast.area
+    assert abs(rendered.area / fast.area - 1.0) <= AREA_TOLERANCE, (rendered, fast)
+    assert abs(rendered.x - fast.x) <= CENTROID_TOLERANCE and abs(rendered.y - fast.y) <= 0.5
+
+
+def test_analytic_disc_straight_below_is_a_centred_circle():
+    height = 0.15
+    X_CW = np.diag([1.0, -1.0, -1.0, 1.0])  # camera at the origin looking down -z
+    X_CW[2, 3] = 0.0
+    p_WT = np.array([0.0, 0.0, -height])
+    observation = project_disc(X_CW, p_WT, NOMINAL)
+    radius_px = NOMINAL.focal_length * NOMINAL.target_radius / height
+    polygon_deficit = (2 * math.pi / RIM_POINTS) ** 2 / 6
+    assert observation.area == pytest.approx(math.pi * radius_px**2, rel=polygon_deficit * 1.5)
+    assert observation.area < math.pi * radius_px**2  # inscribed polygon
+    assert abs(observation.x) < 1e-9 and abs(observation.y) < 1e-9
+    assert observation.visible and not observation.clipped
+
+
+def test_observation_from_labels_of_a_known_mask():
+    labels = np.full((128, 128), 32766, dtype=np.int16)
+    labels[10:20, 30:34] = 7  # rows 10..19, columns 30..33
+    labels[50:60, 50:60] = 3  # another body: ignored
+    observation = observation_from_labels(labels, 7, NOMINAL)
+    centre_u, centre_v = image_centre(NOMINAL)
+    # Mean pixel index, +0.5 for Drake's pixel-centre convention, relative to the centre.
+    assert observation.x == pytest.approx(31.5 + 0.5 - centre_u)
+    assert observation.y == pytest.approx(14.5 + 0.5 - centre_v)
+    assert observation.area == 40.0
+    assert observation.visible and not observation.clipped
+    labels[0, 5] = 7
+    assert observation_from_labels(labels, 7, NOMINAL).clipped
+    assert observation_from_labels(labels, 9, NOMINAL) == NOT_VISIBLE
+
+
+@pytest.mark.parametrize(
+    "target",
+    [
+        [0.5, 0.4, TARGET_THICKNESS],  # on the table, far outside the view
+        [0.5, 0.0, 0.40],  # above the camera (behind its image plane)
+        [0.5, 0.0, 0.25],  # in the camera's own plane
+        [-0.6, 0.0, TARGET_THICKNESS],  # behind the robot
+    ],
+)
+@pytest.mark.parametrize("mode", ["rendered", "fast"])
+def test_target_outside_the_view_is_not_visible(rendered_plant, fast_plant, target, mode):
+    plant = rendered_plant if mode == "rendered" else fast_plant
+    plant.set_joint_positions(plant.pose_above([0.5, 0.0, 0.0], 0.25))
+    plant.place_target(target)
+    for observation in (plant.observe(), plant.observe_fast()):
+        assert observation.visible is False
+        assert observation.area == 0.0 and math.isnan(observation.x) and math.isnan(observation.y)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    q=st.tuples(*(st.floats(float(low), float(high)) for low, high in JOINT_LIMITS[:3])),
+    target_xy=st.tuples(st.floats(-0.9, 0.9), st.floats(-0.9, 0.9)),
+)
+def test_any_pose_gives_a_well_formed_observation(shared_rendered_plant, q, target_xy):
+    # Never an exception, whatever the pose: either a finite observation or NOT_VISIBLE.
+    plant = shared_rendered_plant
+    plant.set_parameters(NOMINAL)
+    plant.place_target([*target_xy, TARGET_THICKNESS])
+    plant.set_joint_positions(q)
+    for observation in (plant.observe(), plant.observe_fast()):
+        if observation.visible:
+            assert observation.area > 0 and math.isfinite(observation.x + observation.y)
+            half_width = NOMINAL.image_width / 2
+            assert abs(observation.x) <= half_width and abs(observation.y) <= half_width
+        else:
+            assert observation == NOT_VISIBLE or (
+                observation.area == 0.0 and math.isnan(observation.x)
+            )
+
+
+def test_label_image_is_a_copy(rendered_plant):
+    first = rendered_plant.label_image()
+    first[:] = 0
+    assert (rendered_plant.label_image() == rendered_plant.target_label).any()
