@@ -13,6 +13,7 @@ allowed range, so the loader checks ranges and the catalogue can print them.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import types
 import typing
@@ -52,13 +53,16 @@ class Range:
         return True
 
     def __str__(self) -> str:
+        def number(value: float) -> str:
+            return str(value) if isinstance(value, int) else f"{value:g}"
+
         if self.high is None:
-            return f"{'>' if self.low_open else '>='} {self.low:g}"
+            return f"{'>' if self.low_open else '>='} {number(self.low)}"
         if self.low is None:
-            return f"{'<' if self.high_open else '<='} {self.high:g}"
+            return f"{'<' if self.high_open else '<='} {number(self.high)}"
         left = "(" if self.low_open else "["
         right = ")" if self.high_open else "]"
-        return f"in {left}{self.low:g}, {self.high:g}{right}"
+        return f"in {left}{number(self.low)}, {number(self.high)}{right}"
 
 
 POSITIVE = Range(0.0, None, low_open=True)
@@ -247,8 +251,10 @@ def load_dataclass(
     hints = typing.get_type_hints(cls)
     for key in data:
         if key not in fields and key not in ignore:
-            expected = ", ".join(name for name in fields if not name.startswith("_"))
-            raise source.error((*path, key), f"unknown key; expected one of: {expected}")
+            expected = ", ".join(fields)
+            close = difflib.get_close_matches(str(key), list(fields), n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise source.error((*path, key), f"unknown key{hint}; expected one of: {expected}")
     values = {}
     for name, field in fields.items():
         if name not in data:

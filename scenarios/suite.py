@@ -289,7 +289,8 @@ def _check_learner(spec: LearnerSpec, path: tuple, source: Source) -> None:
     try:
         cls = learners.resolve(spec.name)
     except ValueError as error:
-        raise source.error((*path, "name"), f"{error} (or {ORACLE!r})") from None
+        alternative = "" if ":" in spec.name else f" (or {ORACLE!r})"
+        raise source.error((*path, "name"), f"{error}{alternative}") from None
     # Constructors only store hyperparameters (the contract), so this is cheap and catches
     # unknown or mistyped hyperparameters before any cell runs.
     try:

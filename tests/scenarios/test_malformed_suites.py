@@ -1,0 +1,165 @@
+"""Malformed suite files: `testbed validate` exits 2 naming the file and the key; writes nothing."""
+
+from __future__ import annotations
+
+import pytest
+
+from testbed.cli import main
+
+BASE = """\
+name: broken
+seed: 0
+seeds: 2
+trials: 100
+babbling_samples: 50
+babbling_move: 0.1
+camera: fast
+learners:
+  - name: kohonen
+    hyperparameters: {anneal_samples: 100}
+  - oracle
+scenarios:
+  - name: wear
+    perturbations:
+      - perturbation: {kind: link_wear, forearm: 1.05}
+        schedule: {kind: step, at: 50}
+  - name: creep
+    perturbations:
+      - perturbation: {kind: joint_offset, theta2: 1.0}
+        schedule: {kind: ramp, start: 20, end: 60}
+"""
+
+# (case id, text to replace in BASE, replacement, key path the message must name)
+CASES = [
+    ("unknown-top-level-key", "trials: 100", "trails: 100", "trails"),
+    ("wrong-type", "trials: 100", "trials: many", "trials"),
+    ("negative-trials", "trials: 100", "trials: -5", "trials"),
+    ("zero-seeds", "seeds: 2", "seeds: 0", "seeds"),
+    ("float-for-int", "babbling_samples: 50", "babbling_samples: 50.5", "babbling_samples"),
+    ("bool-for-number", "babbling_move: 0.1", "babbling_move: yes", "babbling_move"),
+    ("unknown-camera", "camera: fast", "camera: infrared", "camera"),
+    ("duplicate-key", "seed: 0", "seed: 0\nseed: 1", "seed"),
+    ("unknown-learner", "name: kohonen", "name: kohonnen", "learners[0].name"),
+    (
+        "unknown-hyperparameter",
+        "{anneal_samples: 100}",
+        "{anneal_smaples: 100}",
+        "learners[0].hyperparameters",
+    ),
+    ("learner-import-path", "name: kohonen", "name: nosuchpackage.mod:Learner", "learners[0].name"),
+    ("duplicate-learner-label", "  - oracle", "  - kohonen", "learners[1].label"),
+    (
+        "frozen-oracle",
+        "  - oracle",
+        "  - {name: oracle, freeze_at_first_drift: true}",
+        "learners[1].freeze_at_first_drift",
+    ),
+    ("duplicate-scenario-name", "name: creep", "name: wear", "scenarios[1]"),
+    ("bad-scenario-name", "name: creep", "name: creep slowly", "scenarios[1].name"),
+    (
+        "unknown-perturbation",
+        "kind: link_wear",
+        "kind: link_tear",
+        "scenarios[0].perturbations[0].perturbation.kind",
+    ),
+    (
+        "unknown-perturbation-key",
+        "forearm: 1.05",
+        "forarm: 1.05",
+        "scenarios[0].perturbations[0].perturbation.forarm",
+    ),
+    (
+        "out-of-range-factor",
+        "forearm: 1.05",
+        "forearm: 3.0",
+        "scenarios[0].perturbations[0].perturbation.forearm",
+    ),
+    (
+        "unknown-schedule",
+        "kind: step",
+        "kind: stair",
+        "scenarios[0].perturbations[0].schedule.kind",
+    ),
+    (
+        "missing-schedule-key",
+        "{kind: step, at: 50}",
+        "{kind: step}",
+        "scenarios[0].perturbations[0].schedule",
+    ),
+    ("step-after-last-trial", "at: 50", "at: 100", "scenarios[0].perturbations[0].schedule.at"),
+    ("ramp-end-before-start", "end: 60", "end: 10", "scenarios[1].perturbations[0].schedule.end"),
+    (
+        "cycle-bad-duty",
+        "{kind: step, at: 50}",
+        "{kind: cycle, period: 10, duty: 1.5}",
+        "scenarios[0].perturbations[0].schedule.duty",
+    ),
+    (
+        "walk-initial-outside-bounds",
+        "{kind: step, at: 50}",
+        "{kind: random_walk, std: 0.1, initial: 2.0}",
+        "scenarios[0].perturbations[0].schedule.initial",
+    ),
+    (
+        "wrong-length-list",
+        "{kind: joint_offset, theta2: 1.0}",
+        "{kind: camera_recalibration, offset_mm: [1.0, 2.0]}",
+        "scenarios[1].perturbations[0].perturbation.offset_mm",
+    ),
+    (
+        "missing-scenario-file",
+        "  - name: creep\n",
+        "  - file: nowhere.yaml\n  - name: creep2\n",
+        "scenarios[1].file",
+    ),
+    (
+        "no-learners",
+        "  - name: kohonen\n    hyperparameters: {anneal_samples: 100}\n  - oracle\n",
+        "  []\n",
+        "learners",
+    ),
+    (
+        "perturbations-not-a-list",
+        "    perturbations:\n      - perturbation: {kind: joint_offset, theta2: 1.0}\n"
+        "        schedule: {kind: ramp, start: 20, end: 60}\n",
+        "    perturbations: {kind: joint_offset, theta2: 1.0}\n",
+        "scenarios[1].perturbations",
+    ),
+    ("not-a-mapping", "  - name: wear\n", "  - wear\n  - name: wear2\n", "scenarios[0]"),
+]
+
+
+@pytest.mark.parametrize(("case", "old", "new", "key"), CASES, ids=[c[0] for c in CASES])
+def test_malformed_suite_fails_with_file_and_key(
+    case, old, new, key, tmp_path, capsys, monkeypatch
+):
+    assert old in BASE, "the case must change the base suite"
+    path = tmp_path / f"{case}.yaml"
+    path.write_text(BASE.replace(old, new, 1))
+    monkeypatch.chdir(tmp_path)  # anything written by mistake would land here
+    assert main(["validate", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert f"{case}.yaml" in captured.err
+    assert f" {key}:" in captured.err, captured.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
+
+
+def test_there_are_many_distinct_mistakes():
+    assert len(CASES) >= 15 and len({c[0] for c in CASES}) == len(CASES)
+
+
+def test_not_yaml_and_missing_file_fail_with_the_file_name(tmp_path, capsys):
+    path = tmp_path / "garbled.yaml"
+    path.write_text("name: x\nlearners: [oracle\n")
+    assert main(["validate", str(path)]) == 2
+    assert "garbled.yaml:" in capsys.readouterr().err
+    assert main(["validate", str(tmp_path / "absent.yaml")]) == 2
+    assert "absent.yaml" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["garbled.yaml"]
+
+
+def test_the_base_suite_is_valid(tmp_path, capsys):
+    path = tmp_path / "base.yaml"
+    path.write_text(BASE)
+    assert main(["validate", str(path)]) == 0
+    assert "2 scenarios x 2 learners x 2 seeds = 8 cells" in capsys.readouterr().out
