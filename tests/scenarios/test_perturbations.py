@@ -8,7 +8,6 @@ import math
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scenario_strategies import perturbations
 
 from plants.parameters import NOMINAL, focal_length_for
 from scenarios import (
@@ -21,6 +20,7 @@ from scenarios import (
     TargetSize,
 )
 from scenarios.perturbations import matrix_to_rpy, rpy_to_matrix
+from tests.scenarios.scenario_strategies import perturbations
 
 # One non-trivial instance of every perturbation, with the fields it must change.
 EXAMPLES = {

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scenario_strategies import MAX_TRIAL, schedules
 
 from scenarios import NEVER, Constant, Cycle, Ramp, RandomWalk, Step
+from tests.scenarios.scenario_strategies import MAX_TRIAL, schedules
 
 N = MAX_TRIAL + 20
 

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scenario_strategies import MAX_TRIAL, scenarios, suites
 
 import learners
 from plants.parameters import NOMINAL
@@ -29,6 +28,7 @@ from scenarios import (
     shipped_suites,
 )
 from scenarios.suite import suite_to_dict
+from tests.scenarios.scenario_strategies import MAX_TRIAL, scenarios, suites
 
 SHIPPED = ("quick", "link-wear", "camera-recalibration", "joint-offset", "compound", "paper")
 
