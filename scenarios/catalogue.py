@@ -8,7 +8,7 @@ from scenarios.perturbations import PERTURBATIONS
 from scenarios.schedules import SCHEDULES
 from scenarios.suite import ORACLE, shipped_suites
 
-ORACLE_DESCRIPTION = "controller using the true plant (exact inverse kinematics): the lower bound"
+ORACLE_DESCRIPTION = "reference: inverse kinematics of the true plant (the lower bound on moves)"
 
 
 def _summary(cls) -> str:

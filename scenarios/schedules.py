@@ -85,7 +85,7 @@ class Constant(Schedule):
 
 @dataclass(frozen=True)
 class Step(Schedule):
-    """An abrupt change at trial ``at``: ``before`` until then, ``after`` from then on."""
+    """An abrupt change at trial `at`, from magnitude `before` to `after`."""
 
     kind: ClassVar[str] = "step"
     at: int = param(doc="first trial with the new magnitude", unit="trial", allowed=TRIAL)
@@ -119,7 +119,7 @@ class Step(Schedule):
 
 @dataclass(frozen=True)
 class Ramp(Schedule):
-    """A gradual change: ``initial`` up to trial ``start``, linear to ``final`` at ``end``."""
+    """A gradual change, linear from `initial` at trial `start` to `final` at trial `end`."""
 
     kind: ClassVar[str] = "ramp"
     start: int = param(doc="last trial at the initial magnitude", unit="trial", allowed=TRIAL)
@@ -159,8 +159,10 @@ class Ramp(Schedule):
 
 @dataclass(frozen=True)
 class Cycle(Schedule):
-    """Recurring A/B from trial ``start``: ``a`` for duty x period trials, then ``b``; ``b``
-    before ``start``."""
+    """Recurring A/B from trial `start`: `a` for duty x period trials, then `b`, repeating.
+
+    Before `start` the magnitude is `b`.
+    """
 
     kind: ClassVar[str] = "cycle"
     period: int = param(doc="length of one A+B cycle", unit="trials", allowed=Range(2))
@@ -218,8 +220,10 @@ class Cycle(Schedule):
 
 @dataclass(frozen=True)
 class RandomWalk(Schedule):
-    """A seeded random walk from trial ``start``: Gaussian steps of ``std`` per trial, clipped
-    to [low, high]; ``initial`` up to and including ``start``."""
+    """A seeded random walk from trial `start`: Gaussian steps of `std`, clipped to [low, high].
+
+    The magnitude is `initial` up to and including trial `start`.
+    """
 
     kind: ClassVar[str] = "random_walk"
     std: float = param(
