@@ -1,0 +1,356 @@
+"""Property tests of the nested network's tree: geometry, bins, lookup, RLS, chop, save/load.
+
+Run on their own with ``pytest tests/learners -k tree``. The invariant checker below is
+independent of the tree's fast paths: it recomputes boxes from the cell edges and finds
+nodes by brute-force scans over all nodes.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
+from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
+
+from learners.nested import NestedFeedForward, NestedNetwork
+
+# -- brute-force views of the tree ------------------------------------------------------
+
+
+def node_boxes(tree) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    return {node: tree.box(node) for node in tree.live_nodes()}
+
+
+def contains(low, high, x, top) -> bool:
+    """Half-open box [low, high), closed where the box touches the top of the input box."""
+    inside_upper = (x < high) | ((x == high) & (high == top))
+    return bool(np.all(x >= low) and np.all(inside_upper))
+
+
+def brute_force_deepest(tree, x) -> int:
+    """The deepest live node whose box contains ``x``, by scanning every node."""
+    boxes = node_boxes(tree)
+    found = [n for n, (low, high) in boxes.items() if contains(low, high, x, tree.high)]
+    return max(found, key=lambda n: tree.depth[n])
+
+
+def bin_cell(tree, bin_key) -> tuple[np.ndarray, np.ndarray]:
+    cells = tree.prefix_cells(bin_key, tree.max_depth)
+    return tree.edges(cells), tree.edges(cells + 1)
+
+
+def check_invariants(net) -> None:
+    """Every structural invariant of the tree (see the issue's list)."""
+    tree = net.tree
+    n, depth = tree.n_inputs, tree.max_depth
+    live = tree.live_nodes()
+    boxes = node_boxes(tree)
+    assert tree.depth[0] == 0 and tree.parent[0] == -1 and 0 in live
+    for node in live:
+        assert tree.node_of_key[tree.key(node)] == node
+        assert 0 <= tree.depth[node] <= depth
+        for child in tree.children[node]:
+            assert child in live and tree.parent[child] == node
+    for node in live:
+        if node == 0:
+            continue
+        parent = tree.parent[node]
+        assert parent in live and node in tree.children[parent]
+        assert tree.depth[node] == tree.depth[parent] + 1 <= depth
+        index = tree.prefix[node] & (tree.n_children - 1)
+        assert tree.prefix[node] >> n == tree.prefix[parent]
+        # The child's box is exactly the parent's index-th half-product.
+        low, high = boxes[parent]
+        block = 1 << (depth - tree.depth[parent])
+        middle = tree.edges(
+            tree.prefix_cells(tree.prefix[parent], tree.depth[parent]) * block + block // 2
+        )
+        np.testing.assert_allclose(middle, 0.5 * (low + high), rtol=1e-12, atol=1e-12)
+        upper = np.array([(index >> k) & 1 for k in range(n)], dtype=bool)
+        assert np.array_equal(boxes[node][0], np.where(upper, middle, low))
+        assert np.array_equal(boxes[node][1], np.where(upper, high, middle))
+    # Samples: each live one in exactly one bin whose cell contains its (clipped) input.
+    live_slots = [s for s, b in enumerate(tree.slot_bin) if b is not None]
+    binned = [s for slots in tree.bins.values() for s in slots]
+    assert sorted(binned) == live_slots
+    assert tree.n_live == len(live_slots) <= tree.max_samples
+    assert len(tree.bins) <= tree.n_live
+    group_members = [b for node in live for g in tree.groups[node].values() for b in g]
+    assert sorted(group_members) == sorted(tree.bins)
+    for bin_key, slots in tree.bins.items():
+        assert slots, "empty bin"
+        times = tree.sample_time[slots]
+        assert np.all(np.diff(times) > 0)
+        cell_low, cell_high = bin_cell(tree, bin_key)
+        for slot in slots:
+            assert tree.slot_bin[slot] == bin_key
+            x = tree.sample_x[slot]
+            assert np.all((x >= tree.low) & (x <= tree.high))
+            assert contains(cell_low, cell_high, x, tree.high)
+        # Linked to exactly one node: the deepest existing node containing the bin.
+        node = tree.bin_node[bin_key]
+        containing = [m for m in live if bin_key >> (n * (depth - tree.depth[m])) == tree.prefix[m]]
+        assert node == max(containing, key=lambda m: tree.depth[m])
+        assert bin_key in tree.groups[node][tree.child_index(node, bin_key)]
+    stats = net.stats()
+    # Coverage report (pytest --hypothesis-show-statistics): what the examples exercised.
+    event(f"nodes: {'1' if len(live) == 1 else '2-9' if len(live) < 10 else '10+'}")
+    event(f"automatic or manual chops: {min(len(net.events), 2)}")
+    event(f"sample cap reached: {tree.time > tree.max_samples}")
+    assert stats["n_nodes"] == len(live) and stats["n_samples"] == tree.n_live
+    assert stats["n_bins"] == len(tree.bins)
+
+
+# -- strategies -------------------------------------------------------------------------
+
+
+@st.composite
+def configurations(draw):
+    """A small network (few dims, shallow) whose box has an arbitrary scale and offset."""
+    n_inputs = draw(st.integers(1, 3))
+    offset = draw(st.floats(-1e3, 1e3))
+    widths = draw(st.lists(st.floats(1e-3, 1e3), min_size=n_inputs, max_size=n_inputs))
+    low = offset + np.zeros(n_inputs)
+    hyperparameters = dict(
+        max_depth=draw(st.integers(1, 4)),
+        min_samples_split=draw(st.integers(1, 4)),
+        split_threshold_relative=draw(st.sampled_from([1e-6, 1e-3, 0.1])),
+        max_samples=draw(st.integers(3, 200)),
+        detector_warmup=draw(st.integers(3, 10)),
+        detector_threshold=draw(st.sampled_from([3.0, 50.0])),
+    )
+    return low, low + np.array(widths), draw(st.integers(1, 3)), hyperparameters
+
+
+def sample_inputs(rng, tree, count) -> np.ndarray:
+    """Points in and around the box, a third of them exactly on cell edges."""
+    span = tree.high - tree.low
+    x = rng.uniform(tree.low - 0.2 * span, tree.high + 0.2 * span, (count, tree.n_inputs))
+    on_edge = rng.random(count) < 0.33
+    cells = rng.integers(0, (1 << tree.max_depth) + 1, (count, tree.n_inputs))
+    x[on_edge] = tree.edges(cells)[on_edge]
+    return x
+
+
+def stream(rng, tree, n_outputs, count) -> tuple[np.ndarray, np.ndarray]:
+    x = sample_inputs(rng, tree, count)
+    unit = (x - tree.low) / (tree.high - tree.low)
+    y = np.sin(3 * unit @ rng.normal(size=(tree.n_inputs, n_outputs))) * rng.uniform(0.1, 10)
+    return x, y
+
+
+def make(config, **extra) -> NestedNetwork:
+    low, high, n_outputs, hyperparameters = config
+    return NestedNetwork(low=low, high=high, n_outputs=n_outputs, **{**hyperparameters, **extra})
+
+
+def tree_fingerprint(net) -> tuple:
+    tree = net.tree
+    nodes = tuple(sorted((tree.key(n), tree.model.state[n].tobytes()) for n in tree.live_nodes()))
+    bins = tuple(
+        sorted((b, tuple(tree.sample_time[s] for s in slots)) for b, slots in tree.bins.items())
+    )
+    return nodes, bins, tuple(tuple(sorted(event.items())) for event in net.events)
+
+
+# -- properties -------------------------------------------------------------------------
+
+
+@settings(max_examples=40, deadline=None)
+@given(configurations(), st.integers(0, 2**32 - 1), st.integers(20, 300))
+def test_tree_invariants_after_a_stream(config, seed, count):
+    net = make(config)
+    rng = np.random.default_rng(seed)
+    x, y = stream(rng, net.tree, config[2], count)
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    check_invariants(net)
+    assert net.stats()["n_clipped"] == np.sum(np.any((x < net.tree.low) | (x > net.tree.high), 1))
+
+
+@settings(max_examples=30, deadline=None)
+@given(configurations(), st.integers(0, 2**32 - 1))
+def test_tree_lookup_equals_brute_force_and_predictions_are_finite(config, seed):
+    net = make(config, chop=False)
+    rng = np.random.default_rng(seed)
+    x, y = stream(rng, net.tree, config[2], 200)
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    tree = net.tree
+    probes = np.clip(sample_inputs(rng, tree, 60), tree.low, tree.high)
+    corners = np.where(rng.random((8, tree.n_inputs)) < 0.5, tree.low, tree.high)
+    for point in np.vstack([probes, corners]):
+        path = tree.path(tree.bin_key(point.tolist()))
+        assert len(path) <= tree.max_depth + 1
+        assert path[-1] == brute_force_deepest(tree, point)
+        prediction = net.predict_one(point)
+        assert prediction.shape == (config[2],) and np.all(np.isfinite(prediction))
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.integers(1, 4),
+    st.integers(1, 3),
+    st.integers(1, 60),
+    st.integers(0, 2**32 - 1),
+    st.sampled_from([0.01, 100.0, 1e4]),
+)
+def test_tree_single_node_equals_batch_ridge(n_inputs, n_outputs, count, seed, prior_variance):
+    """Differential: RLS at the root (no splits) equals batch least squares with the prior."""
+    rng = np.random.default_rng(seed)
+    low = rng.uniform(-10, 10, n_inputs)
+    high = low + rng.uniform(0.1, 10, n_inputs)
+    net = NestedNetwork(
+        low=low,
+        high=high,
+        n_outputs=n_outputs,
+        split_threshold=np.inf,
+        chop=False,
+        prior_variance=prior_variance,
+    )
+    x = rng.uniform(low, high, (count, n_inputs))
+    y = x @ rng.normal(size=(n_inputs, n_outputs)) + rng.normal(size=(count, n_outputs))
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    assert net.stats()["n_nodes"] == 1
+    phi = np.hstack([(x - 0.5 * (low + high)) / (0.5 * (high - low)), np.ones((count, 1))])
+    weights = np.linalg.solve(phi.T @ phi + np.eye(n_inputs + 1) / prior_variance, phi.T @ y).T
+    np.testing.assert_allclose(net.tree.model.weights(0), weights, rtol=1e-6, atol=1e-6)
+    probe = rng.uniform(low, high, n_inputs)
+    expected = weights @ np.append((probe - 0.5 * (low + high)) / (0.5 * (high - low)), 1.0)
+    np.testing.assert_allclose(net.predict_one(probe), expected, rtol=1e-6, atol=1e-6)
+
+
+@settings(max_examples=15, deadline=None)
+@given(config=configurations(), seed=st.integers(0, 2**32 - 1), feed_forward=st.booleans())
+def test_tree_save_load_round_trips_and_same_seed_same_tree(
+    config, seed, feed_forward, tmp_path_factory
+):
+    cls = NestedFeedForward if feed_forward else NestedNetwork
+    low, high, n_outputs, hyperparameters = config
+    if feed_forward:
+        hyperparameters = {**hyperparameters, "ff_maxiter": 5, "ff_retrain_every": 10}
+    nets = [cls(low=low, high=high, n_outputs=n_outputs, seed=3, **hyperparameters) for _ in "ab"]
+    rng = np.random.default_rng(seed)
+    x, y = stream(rng, nets[0].tree, n_outputs, 120)
+    for net in nets:
+        for xi, yi in zip(x[:80], y[:80], strict=True):
+            net.learn_one(xi, yi)
+    assert tree_fingerprint(nets[0]) == tree_fingerprint(nets[1])
+    path = tmp_path_factory.mktemp("save") / "net.pkl"
+    nets[0].save(path)
+    loaded = cls.load(path)
+    probes = sample_inputs(rng, nets[0].tree, 30)
+    for point in probes:
+        assert np.array_equal(loaded.predict_one(point), nets[0].predict_one(point))
+    # Identical after further learning too: the loaded copy is the same learner.
+    for net in (nets[0], loaded):
+        for xi, yi in zip(x[80:], y[80:], strict=True):
+            net.learn_one(xi, yi)
+    assert tree_fingerprint(loaded) == tree_fingerprint(nets[0])
+    assert pickle.dumps(loaded.stats()) == pickle.dumps(nets[0].stats())
+
+
+def check_chop(net, point, depth, onset) -> None:
+    """Chop by hand and check: subtree gone, no pre-onset sample of the region left, the
+    rest of the tree (nodes, their parameters, bins outside the region) unchanged."""
+    tree = net.tree
+    path = tree.path(tree.bin_key(np.clip(point, tree.low, tree.high).tolist()))
+    node = path[min(depth, len(path) - 1)]
+    removed_keys = {tree.key(m) for m in tree.subtree(node)}
+    prefix, node_depth = tree.prefix[node], tree.depth[node]
+
+    def in_region(bin_key):
+        return bin_key >> (tree.n_inputs * (tree.max_depth - node_depth)) == prefix
+
+    outside_nodes = {
+        tree.key(m): tree.model.state[m].copy()
+        for m in tree.live_nodes()
+        if tree.key(m) not in removed_keys and m != node
+    }
+    outside_bins = {b: list(s) for b, s in tree.bins.items() if not in_region(b)}
+    region_before = sum(len(s) for b, s in tree.bins.items() if in_region(b))
+    event = net.chop(point, depth=depth, onset=onset)
+    assert set(event) == {"sample", "depth", "nodes_removed", "samples_dropped"}
+    assert event["nodes_removed"] == len(removed_keys) and event["depth"] == node_depth
+    assert not removed_keys & set(tree.node_of_key)
+    assert tree.children[node] == {}
+    region_after = [s for b, slots in tree.bins.items() if in_region(b) for s in slots]
+    assert all(tree.sample_time[s] > onset for s in region_after)
+    assert region_before - len(region_after) == event["samples_dropped"]
+    assert {b: list(s) for b, s in tree.bins.items() if not in_region(b)} == outside_bins
+    remaining = {tree.key(m): tree.model.state[m] for m in tree.live_nodes() if m != node}
+    assert remaining.keys() == outside_nodes.keys()
+    for key, row in outside_nodes.items():
+        assert np.array_equal(remaining[key], row)
+
+
+@settings(max_examples=25, deadline=None)
+@given(configurations(), st.integers(0, 2**32 - 1), st.integers(0, 4), st.floats(0, 1))
+def test_tree_chop_removes_subtree_and_old_samples_only(config, seed, depth, onset_fraction):
+    net = make(config, chop=False)
+    rng = np.random.default_rng(seed)
+    x, y = stream(rng, net.tree, config[2], 150)
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    check_chop(net, x[rng.integers(len(x))], depth, int(onset_fraction * net.tree.time))
+    check_invariants(net)
+
+
+# -- the tree's life, stateful ----------------------------------------------------------
+
+
+class NestedNetworkLife(RuleBasedStateMachine):
+    """Interleave learn (with occasional function changes), predict, chop and save/load,
+    checking every invariant after every step."""
+
+    @initialize(config=configurations(), seed=st.integers(0, 2**32 - 1))
+    def start(self, config, seed):
+        self.config = config
+        self.net = make(config)
+        self.rng = np.random.default_rng(seed)
+        self.coefficients = self.rng.normal(size=(len(config[0]), config[2]))
+
+    @rule(count=st.integers(1, 40), change=st.booleans())
+    def learn(self, count, change):
+        if change:
+            self.coefficients = 5 * self.rng.normal(size=self.coefficients.shape)
+        tree = self.net.tree
+        x = sample_inputs(self.rng, tree, count)
+        y = np.sin(3 * ((x - tree.low) / (tree.high - tree.low)) @ self.coefficients)
+        for xi, yi in zip(x, y, strict=True):
+            self.net.learn_one(xi, yi)
+
+    @rule()
+    def predict(self):
+        tree = self.net.tree
+        point = np.clip(sample_inputs(self.rng, tree, 1)[0], tree.low, tree.high)
+        node = brute_force_deepest(tree, point)
+        prediction = self.net.predict_one(point)
+        assert np.all(np.isfinite(prediction))
+        assert np.array_equal(prediction, tree.model.predict(node, point))
+
+    @precondition(lambda self: self.net.tree.time > 0)
+    @rule(depth=st.integers(0, 4), onset_fraction=st.floats(0, 1))
+    def chop(self, depth, onset_fraction):
+        point = sample_inputs(self.rng, self.net.tree, 1)[0]
+        check_chop(self.net, point, depth, int(onset_fraction * self.net.tree.time))
+
+    @rule()
+    def save_and_load(self):
+        loaded = pickle.loads(pickle.dumps(self.net))
+        probes = sample_inputs(self.rng, self.net.tree, 5)
+        for point in probes:
+            assert np.array_equal(loaded.predict_one(point), self.net.predict_one(point))
+        self.net = loaded
+
+    @invariant()
+    def tree_is_consistent(self):
+        if hasattr(self, "net"):
+            check_invariants(self.net)
+
+
+TestTreeLife = NestedNetworkLife.TestCase
+TestTreeLife.settings = settings(max_examples=40, stateful_step_count=20, deadline=None)
