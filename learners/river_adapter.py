@@ -72,7 +72,9 @@ class RiverRegressor:
         self.low, self.high = check_box(low, high)
         self.n_outputs = int(n_outputs)
         self.seed = seed
-        if not isinstance(model, str) and not callable(getattr(model, "clone", None)):
+        if isinstance(model, str):
+            _import_model_class(model)  # a typo in a suite fails here, before anything runs
+        elif not callable(getattr(model, "clone", None)):
             raise TypeError(f"model must be an import path or a River estimator, got {model!r}")
         self.model = model
         self.model_params = None if model_params is None else dict(model_params)
