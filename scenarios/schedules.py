@@ -88,13 +88,9 @@ class Step(Schedule):
     """An abrupt change at trial `at`, from magnitude `before` to `after`."""
 
     kind: ClassVar[str] = "step"
-    at: int = param(doc="first trial with the new magnitude", unit="trial", allowed=TRIAL)
+    at: int = param(doc="first trial with the new magnitude", unit="trial", allowed=Range(1))
     before: float = param(0.0, doc="magnitude before trial `at`", unit="magnitude")
     after: float = param(1.0, doc="magnitude from trial `at` on", unit="magnitude")
-
-    def check(self):
-        if self.at == 0:
-            raise FieldError("at", "expected a trial > 0 (a change at trial 0 is `constant`)")
 
     def values(self, n_trials, rng):
         trials = np.arange(n_trials)

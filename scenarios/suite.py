@@ -95,7 +95,7 @@ class Suite:
         500, doc="motor babbling samples", unit="samples", allowed=Range(0, 10**7)
     )
     babbling_move: float = param(
-        0.2, doc="max babbling move per joint", unit="rad", allowed=Range(0.0, 1.0, low_open=True)
+        0.1, doc="max babbling move per joint", unit="rad", allowed=Range(0.0, 1.0, low_open=True)
     )
     camera: str = param("rendered", doc="`rendered` or `fast`")
     scenarios: list[Scenario] = field(default_factory=list)

@@ -182,3 +182,14 @@ def test_random_walk_prefix_is_independent_of_the_other_pairs():
     alone = Scenario("a", (walk,)).magnitudes(40, 7)[:, 0]
     with_more = Scenario("b", (walk, walk)).magnitudes(40, 7)[:, 0]
     assert np.array_equal(alone, with_more)
+
+
+def test_exponent_floats_read_as_numbers():
+    # PyYAML alone reads `1e-3` as a string; suite files read it as the number users mean.
+    text = SUITE_WITH_WALK.replace("std: 0.1", "std: 1e-3").replace(
+        "learners: [oracle]", "learners: [{name: mlp, hyperparameters: {weight_decay: 1e-6}}]"
+    )
+    suite = load_suite_text(text, "exp.yaml")
+    assert suite.scenarios[0].perturbations[0].schedule.std == 0.001
+    assert suite.learners[0].hyperparameters == {"weight_decay": 1e-6}
+    assert load_suite_text(dump_suite(suite)) == suite
