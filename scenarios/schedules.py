@@ -203,9 +203,11 @@ class Cycle(Schedule):
         return switches
 
     def first_nonzero(self):
-        if self.b != 0:
-            return 0
-        return self.start if self.a != 0 else NEVER
+        if self.b != 0 and self.start > 0:
+            return 0  # b holds before the cycling starts
+        if self.a != 0:
+            return self.start
+        return self.start + self.a_trials if self.b != 0 else NEVER
 
     def bounds(self):
         return (min(self.a, self.b), max(self.a, self.b))
