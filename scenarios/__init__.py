@@ -37,6 +37,7 @@ from scenarios.suite import (
     dump_suite,
     load_suite,
     load_suite_text,
+    scenario_from_dict,
     shipped_suites,
 )
 
@@ -67,5 +68,6 @@ __all__ = [
     "dump_suite",
     "load_suite",
     "load_suite_text",
+    "scenario_from_dict",
     "shipped_suites",
 ]

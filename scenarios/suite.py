@@ -421,6 +421,30 @@ def load_suite_text(text: str, file: str = "<string>") -> Suite:
     return _load_source(Source(file, text))
 
 
+def scenario_from_dict(data: dict, trials: int | None = None, file: str = "<scenario>") -> Scenario:
+    """A scenario from its plain-data form (an item of ``suite_to_dict(suite)["scenarios"]``).
+
+    Args:
+        trials: when given, schedules must name trials below it (as in a suite).
+        file: names the origin in errors.
+
+    Raises:
+        SuiteError: the data is not a valid inline scenario.
+    """
+    source = Source(file, yaml.safe_dump(data, sort_keys=False))
+    scenario = _load_scenario_body(source.data, (), source)
+    if trials is not None:
+        suite = Suite(
+            name="scenario",
+            seeds=1,
+            trials=trials,
+            scenarios=[scenario],
+            learners=[LearnerSpec(name=ORACLE)],
+        )
+        _check_suite(suite, [_Located(scenario, source, ())], source)
+    return scenario
+
+
 # ---------------------------------------------------------------------------- dumping
 
 
@@ -485,6 +509,7 @@ __all__ = [
     "dump_suite",
     "load_suite",
     "load_suite_text",
+    "scenario_from_dict",
     "shipped_suites",
     "suite_to_dict",
 ]

@@ -193,3 +193,18 @@ def test_exponent_floats_read_as_numbers():
     assert suite.scenarios[0].perturbations[0].schedule.std == 0.001
     assert suite.learners[0].hyperparameters == {"weight_decay": 1e-6}
     assert load_suite_text(dump_suite(suite)) == suite
+
+
+def test_scenario_from_dict_rebuilds_a_dumped_scenario():
+    from scenarios import scenario_from_dict
+
+    suite = load_suite_text(SUITE_WITH_WALK, "walk.yaml")
+    data = suite_to_dict(suite)["scenarios"][0]
+    assert scenario_from_dict(data, trials=50) == suite.scenarios[0]
+    late = {
+        **data,
+        "perturbations": [{**data["perturbations"][0], "schedule": {"kind": "step", "at": 500}}],
+    }
+    assert scenario_from_dict(late).drifts(1000)[0]["onset"] == 500
+    with pytest.raises(SuiteError, match=r"schedule.at: expected a trial < 50"):
+        scenario_from_dict(late, trials=50)
