@@ -96,13 +96,9 @@ def cells_of(suite, snapshots: bool = True) -> list[CellSpec]:
 
 def _scenario_of(spec: CellSpec):
     """The ``Scenario`` of a spec, rebuilt (and validated) by the suite loader."""
-    import yaml
+    from scenarios.suite import scenario_from_dict
 
-    from scenarios.suite import load_suite_text
-
-    text = yaml.safe_dump({"name": spec.suite, "scenarios": [spec.scenario],
-                           "learners": [spec.learner]})  # fmt: skip
-    return load_suite_text(text, file=f"<cell {spec.cell_id}>").scenarios[0]
+    return scenario_from_dict(spec.scenario, trials=spec.trials, file=f"<cell {spec.cell_id}>")
 
 
 def _build_learner(spec: CellSpec, plant, seed: int):
