@@ -20,6 +20,7 @@ from matplotlib import colormaps
 # Figures are built on matplotlib.figure.Figure directly, not pyplot: no global figure
 # state, no backend switch forced on whoever imports this module, and headless by nature.
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from reports import metrics
 from reports.load import Results
@@ -117,7 +118,7 @@ def draw_learning_curves(
 ) -> Figure:
     """e3 (mm) per trial: per learner the median over seeds (of a running median over
     SMOOTHING trials per seed) with the IQR band; references as a dashed line."""
-    figure = Figure(figsize=(9, 4.2), layout="constrained")
+    figure = Figure(figsize=(10, 4.2), layout="constrained")
     axis = figure.subplots()
     for learner, series in curves.items():
         smoothed = [metrics.rolling_centered_median(s * MM, SMOOTHING) for s in series]
@@ -140,7 +141,7 @@ def draw_learning_curves(
     axis.set_ylabel("e3: grasp error after 3 moves (mm)")
     axis.set_title(f"{scenario}: learning curves")
     axis.axhline(1.0, color="0.6", lw=0.8, ls=":")
-    axis.legend(fontsize=8, loc="upper right", framealpha=0.85)
+    axis.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axis.grid(True, which="major", alpha=0.3)
     return figure
 
@@ -204,14 +205,32 @@ def draw_recovery(
                     label=_label(learner, summary.n) if i == 0 else None,
                 )
                 if not math.isfinite(summary.median):
-                    axis.annotate("not\nrecovered", (x, top), fontsize=6, ha="center", va="bottom")
+                    axis.annotate(
+                        "n.r.",
+                        (x, top),
+                        xytext=(0, 7),
+                        textcoords="offset points",
+                        fontsize=7,
+                        ha="center",
+                        va="bottom",
+                    )
         axis.set_xticks(range(len(drifts)), drifts, fontsize=8)
         axis.set_ylim(-1, top * 1.12)
         axis.set_ylabel("T_rec (trials)")
         axis.set_title(scenario, fontsize=10)
         axis.grid(True, axis="y", alpha=0.3)
-        axis.legend(fontsize=7, loc="upper left", framealpha=0.85)
-    figure.suptitle("Recovery time after each drift (median, bootstrap 95 % CI; ^ = censored)")
+        axis.legend(
+            fontsize=7,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.1),
+            ncols=min(3, len(learners)),
+            frameon=False,
+        )
+    figure.suptitle(
+        "Recovery time after each drift: median and bootstrap 95 % CI (diamonds), seeds "
+        "(dots; hollow ^ = not recovered, at its lower bound; n.r. = median not reached)",
+        fontsize=10,
+    )
     return figure
 
 
@@ -245,6 +264,7 @@ def draw_moves(
         axis.set_xlabel("moves (1 ballistic + feedback steps)")
         axis.set_ylabel("trials at 1 mm (%)")
         axis.set_xlim(1, metrics.MAX_MOVES)
+        axis.xaxis.set_major_locator(MaxNLocator(integer=True))
         axis.set_ylim(0, 102)
         axis.set_title(scenario, fontsize=10)
         axis.grid(True, alpha=0.3)
@@ -261,7 +281,7 @@ def draw_cpu(
 ) -> Figure:
     """Left: cumulative learner CPU seconds per trial. Right: e3 against cumulative CPU
     (the seed's Fig. 4 bottom row). Medians over seeds; IQR band on the left."""
-    figure = Figure(figsize=(10, 3.8), layout="constrained")
+    figure = Figure(figsize=(11.5, 3.8), layout="constrained")
     left, right = figure.subplots(1, 2)
     for learner, series in cpu.items():
         color, style = colors[learner], "--" if is_reference(learner) else "-"
@@ -290,7 +310,7 @@ def draw_cpu(
     right.set_ylabel("e3 (mm)")
     for axis in (left, right):
         axis.grid(True, which="major", alpha=0.3)
-    left.legend(fontsize=7, loc="lower right")
+    right.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     figure.suptitle(f"{scenario}: learner CPU time")
     return figure
 
@@ -304,21 +324,21 @@ def draw_nodes_memory(
 ) -> Figure:
     """Left: learner memory (KiB) per trial; right: nodes per trial (the seed's Fig. 5).
     Medians over seeds with IQR bands."""
-    figure = Figure(figsize=(10, 3.8), layout="constrained")
+    figure = Figure(figsize=(11.5, 3.8), layout="constrained")
     left, right = figure.subplots(1, 2)
     for axis, data, ylabel in ((left, memory, "memory (KiB)"), (right, nodes, "nodes")):
         for learner, series in data.items():
             median, q1, q3 = _band(_stack(series))
             trials = np.arange(median.size)
-            color = colors[learner]
-            axis.plot(trials, median, color=color, label=_label(learner, len(series)))
+            color, style = colors[learner], "--" if is_reference(learner) else "-"
+            axis.plot(trials, median, color=color, ls=style, label=_label(learner, len(series)))
             if len(series) > 1:
                 axis.fill_between(trials, q1, q3, color=color, alpha=0.2, lw=0)
         _shade_drifts(axis, drifts)
         axis.set_xlabel("trial")
         axis.set_ylabel(ylabel)
         axis.grid(True, alpha=0.3)
-        axis.legend(fontsize=7, loc="upper left")
+    right.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     figure.suptitle(f"{scenario}: learner memory and nodes")
     return figure
 
@@ -398,7 +418,9 @@ def build_figures(
             f"curves_{name}",
             f"{scenario}: e3 learning curves",
             f"e3 per trial, running median over {SMOOTHING} trials per seed, then median "
-            f"and IQR over seeds; drifts dashed (steps) or shaded (ramps). Seeds: {seeds}.",
+            f"and IQR over seeds; drifts dashed (steps) or shaded (ramps); the 1 mm goal "
+            f"dotted; values below {E3_FLOOR_MM:g} mm (the oracle) drawn at {E3_FLOOR_MM:g} "
+            f"mm. Seeds: {seeds}.",
             scenario,
         )
         cpu = {who: [metrics.cumulative_cpu(c) for c in cs] for who, cs in cells.items()}

@@ -189,6 +189,8 @@ def cell_observations(
     for drift, horizon in zip(drifts, metrics.horizons(drifts, n_trials), strict=True):
         name = names[id(drift)]
         onset, tau = int(drift["onset"]), metrics.drift_end(drift)
+        if onset >= n_trials:
+            continue  # the run ended before this drift began
         if drift.get("kind") == "random_walk":
             add("tracking_excess", MM * metrics.tracking_excess(e3, onset=onset, end=tau), name)
             continue

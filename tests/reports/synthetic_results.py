@@ -52,6 +52,14 @@ SCENARIOS = {
 }
 
 
+#: The tests' run: a stationary scenario, a step and a ramp; the nested network, the MLP,
+#: the oracle and the frozen baseline; one cell missing and one failed.
+SCENARIOS_UNDER_TEST = ("stationary", "link-wear-step", "camera-ramp")
+LEARNERS_UNDER_TEST = ("nested", "mlp", "oracle", "frozen-nested")
+MISSING = "camera-ramp__mlp__2"
+FAILED = "stationary__nested__1"
+
+
 def _e3(shape: LearnerShape, drifts: list[dict], n_trials: int, rng) -> np.ndarray:
     """Per-trial e3, metres."""
     t = np.arange(n_trials, dtype=float)
