@@ -73,7 +73,7 @@ def _run_section(results: Results) -> list[Block]:
         rows.append(("versions", ", ".join(f"{k} {v}" for k, v in sorted(versions.items()))))
     blocks: list[Block] = [
         Heading(2, "Run", "run"),
-        Table(("", ""), tuple(rows)),
+        Table(("run", ""), tuple(rows)),
     ]
     if manifest.get("suite_definition"):
         blocks.append(Preformatted(str(manifest["suite_definition"]), "suite definition (YAML)"))
