@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass
 
 #: Number of arm joints (theta1 .. theta6).
@@ -89,7 +90,7 @@ class PlantParameters:
                 raise ValueError(f"PlantParameters.{name} must be finite and >= 0, got {value}")
         for name in ("image_width", "image_height"):
             value = getattr(self, name)
-            if not (isinstance(value, int) and 1 <= value <= 4096):
+            if not (isinstance(value, numbers.Integral) and 1 <= value <= 4096):
                 raise ValueError(f"PlantParameters.{name} must be an int in [1, 4096], got {value}")
         lengths = {"encoder_offsets": NUM_JOINTS, "actuator_gain": NUM_JOINTS,
                    "camera_mount_rpy": 3, "camera_mount_offset": 3,
