@@ -75,6 +75,10 @@ class PlantParameters:
         for field in ("encoder_offsets", "actuator_gain", "camera_mount_rpy",
                       "camera_mount_offset", "principal_point_shift"):  # fmt: skip
             object.__setattr__(self, field, tuple(float(v) for v in getattr(self, field)))
+        for field in ("image_width", "image_height"):
+            value = getattr(self, field)
+            if isinstance(value, numbers.Integral):  # numpy integers serialise as ints
+                object.__setattr__(self, field, int(value))
 
     def validate(self) -> PlantParameters:
         """Return self, or raise ``ValueError`` naming the first invalid field."""
