@@ -219,6 +219,9 @@ def draw_recovery(
         axis.set_ylabel("T_rec (trials)")
         axis.set_title(scenario, fontsize=10)
         axis.grid(True, axis="y", alpha=0.3)
+        if not axis.get_legend_handles_labels()[0]:
+            axis.text(0.5, 0.5, "no recovery measured", transform=axis.transAxes, ha="center")
+            continue
         axis.legend(
             fontsize=7,
             loc="upper center",
@@ -469,6 +472,7 @@ def build_figures(
             n
             for n, d in zip(drift_names(drifts), drifts, strict=True)
             if d.get("kind") != "random_walk"
+            and int(d["onset"]) < len(cells[learners[0]][0].trials)
         ]
         if names:
             drifts_of[scenario], learners_of[scenario] = names, learners

@@ -327,6 +327,8 @@ def rolling_centered_median(values: np.ndarray, width: int) -> np.ndarray:
     """Running median over a centred window of ``width`` trials (shrinking at the ends),
     NaN ignored; for drawing curves only, never for a metric."""
     values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return values
     half = width // 2
     padded = np.pad(values, half, mode="constant", constant_values=math.nan)
     windows = sliding_window_view(padded, 2 * half + 1)

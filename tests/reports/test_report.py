@@ -169,3 +169,30 @@ def test_paper_report_has_the_claims_section(paper_dir, tmp_path):
     text = Path(path).read_text()
     assert "The seed paper&#x27;s claims beside this run" in text
     assert "around 60 times as fast" in text
+
+
+def test_report_survives_odd_cells(tmp_path):
+    """All-failed trials, missing stats, a random walk, a drift after the end, no trials."""
+    from tests.reports.synthetic_results import make_cell
+
+    drifts = [
+        {"label": "walk", "kind": "random_walk", "onset": 20, "end": 59},
+        {"label": "late", "kind": "step", "onset": 500, "end": 500},
+    ]
+    (tmp_path / "cells").mkdir()
+    good = make_cell("odd", "walk", "nested", 0, 60, drifts=drifts)
+    failed = make_cell("odd", "walk", "mlp", 0, 60, drifts=drifts)
+    failed.trials = [
+        dataclasses.replace(t, errors=[], moves_to_precision=None, failure="NaN output", stats={})
+        for t in failed.trials
+    ]
+    empty = dataclasses.replace(make_cell("odd", "walk", "kohonen", 0, 1, drifts=drifts), trials=[])
+    for cell in (good, failed, empty):
+        (tmp_path / "cells" / f"{cell.cell_id}.json").write_text(cell.to_json())
+    path = build_report(tmp_path)
+    rows = read_summary(path)
+    tracking = [r for r in rows if r["metric"] == "tracking_excess"]
+    assert [r["learner"] for r in tracking] == ["nested"]
+    failures = next(r for r in rows if r["learner"] == "mlp" and r["metric"] == "failed_trials")
+    assert failures["median"] == "60"
+    assert not any(r["drift"] == "late" for r in rows)
