@@ -468,11 +468,11 @@ def build_figures(
         moves_of[scenario] = {
             who: [metrics.moves_to_precision(c) for c in cs] for who, cs in cells.items()
         }
+        n_trials = max(len(c.trials) for cs in cells.values() for c in cs)
         names = [
             n
             for n, d in zip(drift_names(drifts), drifts, strict=True)
-            if d.get("kind") != "random_walk"
-            and int(d["onset"]) < len(cells[learners[0]][0].trials)
+            if d.get("kind") != "random_walk" and int(d["onset"]) < n_trials
         ]
         if names:
             drifts_of[scenario], learners_of[scenario] = names, learners
