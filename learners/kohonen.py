@@ -78,7 +78,7 @@ class KohonenNet:
         weight_rate_initial: float = 0.5,
         weight_rate_final: float = 0.02,
         output_rate_initial: float = 0.5,
-        output_rate_final: float = 0.1,
+        output_rate_final: float = 0.2,
         width_initial: float = 2.0,
         width_final: float = 0.5,
         anneal_samples: int = 5000,
