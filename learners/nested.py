@@ -16,7 +16,7 @@ Example:
     >>> rng = np.random.default_rng(0)
     >>> for x in rng.uniform(0, 1, (2000, 2)):
     ...     net.learn_one(x, np.array([np.sin(3 * x[0]) * x[1]]))
-    >>> abs(net.predict_one(np.array([0.3, 0.7]))[0] - np.sin(0.9) * 0.7) < 0.01
+    >>> bool(abs(net.predict_one(np.array([0.3, 0.7]))[0] - np.sin(0.9) * 0.7) < 0.01)
     True
 """
 

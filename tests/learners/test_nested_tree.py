@@ -125,12 +125,15 @@ def configurations(draw):
 
 
 def sample_inputs(rng, tree, count) -> np.ndarray:
-    """Points in and around the box, a third of them exactly on cell edges."""
+    """Points in and around the box, a third of them on cell edges or just below them."""
     span = tree.high - tree.low
     x = rng.uniform(tree.low - 0.2 * span, tree.high + 0.2 * span, (count, tree.n_inputs))
     on_edge = rng.random(count) < 0.33
     cells = rng.integers(0, (1 << tree.max_depth) + 1, (count, tree.n_inputs))
-    x[on_edge] = tree.edges(cells)[on_edge]
+    edges = tree.edges(cells)
+    # On an edge, or one ulp below it: where a float floor lands in the wrong cell.
+    below = np.nextafter(edges, -np.inf)
+    x[on_edge] = np.where(rng.random(edges.shape) < 0.5, edges, below)[on_edge]
     return x
 
 
@@ -158,7 +161,7 @@ def tree_fingerprint(net) -> tuple:
 # -- properties -------------------------------------------------------------------------
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(configurations(), st.integers(0, 2**32 - 1), st.integers(20, 300))
 def test_tree_invariants_after_a_stream(config, seed, count):
     net = make(config)
@@ -353,4 +356,4 @@ class NestedNetworkLife(RuleBasedStateMachine):
 
 
 TestTreeLife = NestedNetworkLife.TestCase
-TestTreeLife.settings = settings(max_examples=40, stateful_step_count=20, deadline=None)
+TestTreeLife.settings = settings(max_examples=60, stateful_step_count=25, deadline=None)
