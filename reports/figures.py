@@ -340,6 +340,12 @@ def draw_nodes_memory(
         _shade_drifts(axis, drifts)
         axis.set_xlabel("trial")
         axis.set_ylabel(ylabel)
+        finals = [np.nanmax(s) for series in data.values() for s in series if np.isfinite(s).any()]
+        positive = [v for v in finals if v > 0]
+        if positive and max(positive) > 20 * min(positive):
+            # A Kohonen lattice's fixed 1024 neurons beside a tree of tens of nodes: only a
+            # log axis shows both (zero counts, e.g. the oracle's, drop out of it).
+            axis.set_yscale("log")
         axis.grid(True, alpha=0.3)
     right.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     figure.suptitle(f"{scenario}: learner memory and nodes")

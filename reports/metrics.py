@@ -301,12 +301,7 @@ def stat_series(cell: CellResult, key: str) -> np.ndarray:
     return np.array(values, dtype=float)
 
 
-def max_depth(cell: CellResult) -> float:
-    """Deepest tree level with nodes at the end of the run, from the "max_depth" stat or the
-    "nodes_depth_<k>" stats; NaN when the learner reports neither."""
-    if not cell.trials:
-        return math.nan
-    stats = cell.trials[-1].stats
+def _depth(stats: dict) -> float:
     if isinstance(stats.get("max_depth"), (int, float)):
         return float(stats["max_depth"])
     depths = []
@@ -316,6 +311,15 @@ def max_depth(cell: CellResult) -> float:
             if suffix.isdigit():
                 depths.append(int(suffix))
     return float(max(depths)) if depths else math.nan
+
+
+def max_depth(cell: CellResult) -> float:
+    """Deepest tree level that held nodes at any point of the run (chops may have cut the
+    tree back since), from the "max_depth" or the "nodes_depth_<k>" stats; NaN when the
+    learner reports neither."""
+    depths = [_depth(trial.stats) for trial in cell.trials]
+    finite = [d for d in depths if not math.isnan(d)]
+    return max(finite) if finite else math.nan
 
 
 def cumulative_cpu(cell: CellResult) -> np.ndarray:

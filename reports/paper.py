@@ -307,8 +307,16 @@ def _depth_claim(nested: dict, why: str) -> Claim:
     if summary.n == 0:
         return _not_measured(topic, seed, "the learner reports no depth stats", criterion)
     deepest = float(np.nanmax(depths))
-    measured = f"deepest level with nodes: {_format(summary)}, at most {deepest:g}; cap {cap}"
+    measured = (
+        f"deepest level that held nodes during the run: {_format(summary)}, at most "
+        f"{deepest:g}; cap {cap}"
+    )
     return Claim(topic, seed, measured, "agrees" if deepest < cap else "disagrees", criterion)
+
+
+def _peak(values: np.ndarray) -> float:
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else math.nan
 
 
 def _nodes_claim(by_learner: dict, why: str) -> Claim:
@@ -326,10 +334,14 @@ def _nodes_claim(by_learner: dict, why: str) -> Claim:
         if not cells:
             continue
         nodes = summarize([metrics.stat_series(c, "n_nodes")[-1] for c in cells])
+        peak = summarize([_peak(metrics.stat_series(c, "n_nodes")) for c in cells])
         memory = summarize([metrics.stat_series(c, "memory_bytes")[-1] / 1024.0 for c in cells])
         if learner == NESTED_FF:
             ff_nodes = nodes.median
-        parts.append(f"{learner}: {_format(nodes, ' nodes')}, {_format(memory, ' KiB')}")
+        parts.append(
+            f"{learner}: final {_format(nodes, ' nodes')} (peak {_format(peak, '')}), "
+            f"{_format(memory, ' KiB')}"
+        )
     if math.isnan(ff_nodes):
         return _not_measured(topic, seed, "nested-ff reports no n_nodes", criterion)
     verdict = "agrees" if 50 <= ff_nodes <= 200 else "disagrees"

@@ -67,7 +67,7 @@ METRICS: dict[str, Metric] = {
         ),
         Metric("final_nodes", "nodes", "learner nodes after the last trial"),
         Metric("final_memory", "KiB", "learner memory after the last trial"),
-        Metric("max_depth", "levels", "deepest tree level holding nodes after the last trial"),
+        Metric("max_depth", "levels", "deepest tree level that held nodes during the run"),
         Metric("n_chops", "chops", "chop events over the run"),
         Metric("false_chops_per_1000", "per 1000", "chops per 1000 stationary trials"),
         Metric(
