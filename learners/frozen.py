@@ -56,21 +56,18 @@ class FrozenLearner:
         self.learner_params = None if learner_params is None else dict(learner_params)
         self.frozen = False
         self.n_ignored = 0
-        self._inner = None if isinstance(learner, str) else learner
-
-    @property
-    def inner(self):
-        """The wrapped learner (constructed on first use when named)."""
-        if self._inner is None:
-            self._inner = make_learner(
-                self.learner,
+        # Learner constructors only store hyperparameters (the contract), so building the
+        # wrapped one now is cheap, and a bad name or hyperparameter fails here, not mid-run.
+        self.inner = learner
+        if isinstance(learner, str):
+            self.inner = make_learner(
+                learner,
                 low=self.low,
                 high=self.high,
                 n_outputs=self.n_outputs,
-                seed=self.seed,
+                seed=seed,
                 **(self.learner_params or {}),
             )
-        return self._inner
 
     def freeze(self) -> None:
         """Stop learning from now on (predictions stay those of the learner at this moment)."""

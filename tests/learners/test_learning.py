@@ -207,6 +207,8 @@ def test_frozen_wraps_an_instance_and_copies_its_params() -> None:
     assert wrapped.inner is inner and inner.n_learned == 1
     with pytest.raises(TypeError, match="lacks learner methods"):
         FrozenLearner(low=CROSS_LOW, high=CROSS_HIGH, n_outputs=1, learner=object())
+    with pytest.raises(ValueError, match="unknown learner 'no-such'"):
+        FrozenLearner(low=CROSS_LOW, high=CROSS_HIGH, n_outputs=1, learner="no-such")
     params = {"lattice_shape": (3, 3)}
     named = FrozenLearner(
         low=CROSS_LOW, high=CROSS_HIGH, n_outputs=1, learner="kohonen", learner_params=params
