@@ -160,11 +160,15 @@ def run_cell(
     for trial in range(spec.trials):
         if trial == freeze_at:
             learner.freeze()
-        records.append(task.run_trial(trial))
+        photograph = None
         if trial in snapshot_trials:
-            path = f"images/{spec.cell_id}/trial_{trial:05d}.png"
-            images[path] = _wrist_png(plant)
-            snapshots.append({"trial": trial, "label": snapshot_trials[trial], "file": path})
+
+            def photograph(trial=trial):
+                path = f"images/{spec.cell_id}/trial_{trial:05d}.png"
+                images[path] = _wrist_png(plant)
+                snapshots.append({"trial": trial, "label": snapshot_trials[trial], "file": path})
+
+        records.append(task.run_trial(trial, after_ballistic=photograph))
         if on_trial is not None:
             on_trial(trial)
     result = CellResult(
@@ -184,14 +188,19 @@ def run_cell(
 
 
 def _snapshot_trials(drifts: list[dict], trials: int) -> dict[int, str]:
-    """Trials whose end pose is photographed: the one before each drift and the first after."""
+    """Trials photographed after their ballistic move (where the open-loop guess lands):
+    the one before each drift and the first after it."""
     chosen: dict[int, str] = {}
     for number, drift in enumerate(drifts, start=1):
         before, after = drift["onset"] - 1, drift["end"]
         if 0 <= before < trials:
-            chosen.setdefault(before, f"before drift {number} ({drift['label']})")
+            chosen.setdefault(
+                before, f"before drift {number} ({drift['label']}), after the first move"
+            )
         if 0 <= after < trials:
-            chosen.setdefault(after, f"after drift {number} ({drift['label']})")
+            chosen.setdefault(
+                after, f"after drift {number} ({drift['label']}), after the first move"
+            )
     return chosen
 
 

@@ -199,8 +199,16 @@ class ReachTask:
         return learned
 
     # ------------------------------------------------------------------------ a trial
-    def run_trial(self, trial: int) -> TrialRecord:
-        """Run one trial and train on it; return its record."""
+    def run_trial(
+        self, trial: int, after_ballistic: Callable[[], None] | None = None
+    ) -> TrialRecord:
+        """Run one trial and train on it; return its record.
+
+        Args:
+            trial: the trial index.
+            after_ballistic: called once the ballistic (first) move is made, e.g. to take a
+                picture of where the learner's open-loop guess landed.
+        """
         params = self.parameters_for(trial)
         self.plant.set_parameters(params)
         self._new_target_and_start(self._targets)
@@ -234,6 +242,8 @@ class ReachTask:
                 break  # nothing seen at the start pose and nothing to undo
             last_move = self.plant.move(command) / np.asarray(params.actuator_gain[:3])
             errors.append(self.plant.grasp_error())
+            if len(errors) == 1 and after_ballistic is not None:
+                after_ballistic()
         learned, learn_cpu = self._learn(poses)
         return TrialRecord(
             trial=trial,
