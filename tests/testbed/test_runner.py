@@ -288,6 +288,8 @@ def test_failing_cell_in_workers_makes_testbed_run_exit_non_zero(tmp_path, cli):
     assert_clean_store(out, {"wear-step__oracle__0", "wear-step__oracle__1"}, failed=broken)
     for cell in broken:
         failure = json.loads((out / "failures" / f"{cell}.json").read_text())
+        assert failure["traceback"].startswith("Traceback (most recent call last)")
+        assert "in learn_one" in failure["traceback"]  # the worker's own frames
         assert "RaisesOnLearn always raises" in failure["traceback"]
         assert f"failed: {cell}" in stderr
     assert "2 cells computed, 0 already stored, 2 failed" in stdout
