@@ -1,17 +1,25 @@
 """Page-Hinkley change detection on a node's prequential error, one detector or a bank.
 
 The nested network keeps one detector per tree node, fed the squared error of the node's
-prediction on each sample *before* learning it (prequential error). The test is relative:
-each error is divided by the detector's running mean error, so the same defaults work
-whatever the output units are. With ``r = min(error / mean, clip)`` the cumulative sum
+prediction on each sample *before* learning it (prequential error). The test works on the
+log of the error, ``g = log(error + floor)`` (``floor`` = 1e-6 x the running mean error,
+so an exact fit is no singularity). Two reasons. The log makes the test relative (the
+same defaults work whatever the output units) with a reference, the running mean of ``g``
+(a geometric mean of the errors), that a few large errors barely move. And a coarse node's
+errors are heavy-tailed and grow with the output's magnitude: when samples start arriving
+in another part of its region (larger moves, say) its *mean* error rises many-fold
+without any change of the input -> output function, while its typical (log) error hardly
+moves; a change of the function raises the typical error. With
+``r = min(g - mean_g, clip)`` the cumulative sum
 
-    m_t = sum_i (r_i - 1 - delta),      M_t = min_{s <= t} m_s
+    m_t = sum_i (r_i - delta),      M_t = min_{s <= t} m_s
 
 raises an alarm when ``m_t - M_t > threshold``; the time of ``M_t`` is the estimated
-change onset (the last sample before the errors rose). Clipping bounds what a single
-outlier can add (``clip - 1 - delta``), which is what keeps false alarms rare on a
-stationary stream; a real change adds up to ``clip - 1 - delta`` per sample and is
-found after about ``threshold / (clip - 1 - delta)`` samples.
+change onset (the last sample before the errors rose). ``delta``, ``clip`` and
+``threshold`` are in nats (log units: 0.7 = a factor of 2). Clipping bounds what one
+outlier can add (``clip - delta``); the running mean of ``g`` is updated with ``g``
+clipped to ``mean_g +- clip`` for the same reason. A change that multiplies the typical
+error by ``k`` is found after about ``threshold / (log k - delta)`` samples.
 
 ``PageHinkley`` is the River-style single detector (``update(value)``, read-only
 ``drift_detected``); ``PageHinkleyBank`` runs the same arithmetic for many detectors in
@@ -30,25 +38,29 @@ Example:
 
 from __future__ import annotations
 
-# Keeps 0/0 at ratio 1 without a branch (a perfect fit that stays perfect is no change).
+from math import log
+
+# Keeps log(0) finite when a perfect fit stays perfect (then g is constant: no change).
 _TINY = 1e-300
-# Estimated size of one detector's state (a list of five Python floats), bytes.
-_DETECTOR_BYTES = 56 + 5 * 8 + 5 * 24
+# The error floor inside the log, as a fraction of the running mean error.
+_FLOOR = 1e-6
+# Estimated size of one detector's state (a list of six Python floats), bytes.
+_DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
 
 
 class PageHinkleyBank:
-    """Many relative Page-Hinkley detectors (see the module docstring), indexed by int.
+    """Many log-error Page-Hinkley detectors (see the module docstring), indexed by int.
 
     The state is one short list per detector, updated in plain Python: a path has at
     most ``max_depth + 1`` detectors, too few for numpy's per-call overhead to pay off.
 
     Args:
-        delta: tolerated relative rise of the error (0.5 = errors up to 1.5x the mean
-            count as no change).
-        threshold: alarm level of the cumulative relative excess (in units of the mean).
-        clip: largest ratio error / mean a single sample can contribute.
-        memory: effective window (samples) of the running mean error; older history
-            fades so a node's early learning transient does not mask later changes.
+        delta: tolerated rise of the log error, nats (0.5 = typical errors up to 1.65x
+            the reference count as no change).
+        threshold: alarm level of the cumulative excess, nats.
+        clip: largest excess ``g - mean_g`` a single sample can contribute, nats.
+        memory: effective window (samples) of the running means; older history fades so
+            a node's early learning transient does not mask later changes.
         warmup: samples a detector only averages before it may raise an alarm.
     """
 
@@ -56,8 +68,8 @@ class PageHinkleyBank:
         self,
         *,
         delta: float = 0.5,
-        threshold: float = 50.0,
-        clip: float = 10.0,
+        threshold: float = 25.0,
+        clip: float = 5.0,
         memory: int = 500,
         warmup: int = 30,
     ):
@@ -66,14 +78,15 @@ class PageHinkleyBank:
         self.clip = float(clip)
         self.memory = int(memory)
         self.warmup = int(warmup)
-        # Per detector: [count, mean error, cumulative sum, its minimum, onset time].
+        # Per detector: [count, mean log error, cumulative sum, its minimum, onset time,
+        # mean error].
         self.state: list[list[float]] = []
 
     def reset(self, index: int, time: int) -> None:
         """Restart detector ``index`` as if created at sample ``time``."""
         while len(self.state) <= index:
-            self.state.append([0.0, 0.0, 0.0, 0.0, 0.0])
-        self.state[index] = [0.0, 0.0, 0.0, 0.0, float(time)]
+            self.state.append([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        self.state[index] = [0.0, 0.0, 0.0, 0.0, float(time), 0.0]
 
     def update(self, indices, values, time: int) -> int:
         """Feed ``values[i]`` (a non-negative error) to detector ``indices[i]`` at ``time``.
@@ -83,13 +96,14 @@ class PageHinkleyBank:
             value, or -1 when none did. Every detector is updated either way.
         """
         first = -1
-        slack, clip, warmup, memory = 1.0 + self.delta, self.clip, self.warmup, self.memory
+        delta, clip, warmup, memory = self.delta, self.clip, self.warmup, self.memory
         for position, (index, value) in enumerate(zip(indices, values, strict=True)):
             row = self.state[index]
-            count, mean = row[0], row[1]
+            count, mean_log, mean = row[0], row[1], row[5]
+            value_log = log(value + _FLOOR * mean + _TINY)
+            excess = value_log - mean_log
             if count >= warmup:
-                scale = mean + _TINY
-                cumsum = row[2] + min(value + _TINY, clip * scale) / scale - slack
+                cumsum = row[2] + min(excess, clip) - delta
                 row[2] = cumsum
                 # '<=' so the onset estimate is the latest sample at the minimum.
                 if cumsum <= row[3]:
@@ -97,7 +111,14 @@ class PageHinkleyBank:
                 elif first < 0 and cumsum - row[3] > self.threshold:
                     first = position
             count += 1.0
-            row[0], row[1] = count, mean + (value - mean) / min(count, memory)
+            weight = 1.0 / min(count, memory)
+            if count > 1.0:
+                excess = min(max(excess, -clip), clip)
+            row[0], row[1], row[5] = (
+                count,
+                mean_log + excess * weight,
+                mean + (value - mean) * weight,
+            )
         return first
 
     def onset(self, index: int) -> int:
@@ -111,7 +132,7 @@ class PageHinkleyBank:
 
 
 class PageHinkley:
-    """One relative Page-Hinkley detector with River's interface.
+    """One log-error Page-Hinkley detector with River's interface.
 
     ``update(value)`` feeds one non-negative error; ``drift_detected`` tells whether that
     value raised an alarm. After an alarm the next ``update`` starts afresh (River's
@@ -123,8 +144,8 @@ class PageHinkley:
         self,
         *,
         delta: float = 0.5,
-        threshold: float = 50.0,
-        clip: float = 10.0,
+        threshold: float = 25.0,
+        clip: float = 5.0,
         memory: int = 500,
         warmup: int = 30,
     ):

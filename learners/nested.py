@@ -4,9 +4,9 @@ The input box is split recursively into 2^n equal children; every node holds a l
 approximator trained by all samples routed through it, prediction uses the deepest node
 on the input's path, a subspace whose error stays above the threshold becomes a child, and
 a node whose prequential error departs from its history is chopped down (subtree removed,
-pre-change samples of its region dropped, node refitted). See ``learners.nested_tree`` for
-the geometry and bookkeeping, ``learners.node_models`` for the node approximators and
-``learners.change_detection`` for the detector.
+pre-change samples of its region dropped, node refitted from its own map). See
+``learners.nested_tree`` for the geometry and bookkeeping, ``learners.node_models`` for
+the node approximators and ``learners.change_detection`` for the detector.
 
 Example:
     >>> import numpy as np
@@ -56,8 +56,12 @@ class NestedNetwork:
         max_samples: cap on stored samples (oldest evicted first).
         chop: enable chop-down.
         detector_delta, detector_threshold, detector_clip, detector_memory,
-        detector_warmup: the relative Page-Hinkley detector per node
-            (``learners.change_detection.PageHinkleyBank``).
+        detector_warmup: the log-error Page-Hinkley detector per node
+            (``learners.change_detection.PageHinkleyBank``; delta, threshold, clip in
+            nats). The threshold is far above the i.i.d. detector's default because
+            samples arrive in correlated bursts (a reach trial gives up to 40 samples
+            from one pose sequence, all erring alike): a change must persist over
+            several bursts.
         ff_hidden, ff_retrain_every, ff_maxiter, ff_max_train: feed-forward nodes' hidden
             units, samples between retrainings, CG iterations, and most recent samples a
             retraining uses.
@@ -81,9 +85,9 @@ class NestedNetwork:
         forgetting: float = 1.0,
         max_samples: int = 100_000,
         chop: bool = True,
-        detector_delta: float = 0.5,
-        detector_threshold: float = 50.0,
-        detector_clip: float = 10.0,
+        detector_delta: float = 0.75,
+        detector_threshold: float = 150.0,
+        detector_clip: float = 5.0,
         detector_memory: int = 500,
         detector_warmup: int = 30,
         ff_hidden: int = 5,

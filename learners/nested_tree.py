@@ -328,7 +328,8 @@ class NestedTree:
 
     def chop(self, node: int, onset: int) -> dict[str, int]:
         """Remove ``node``'s subtree, drop its region's samples that arrived at or before
-        sample ``onset``, refit ``node`` from the rest and record the event."""
+        sample ``onset``, refit ``node`` (from its own map, with the prior's confidence)
+        on the rest and record the event."""
         removed = self.subtree(node)
         region = [b for n in [node, *removed] for group in self.groups[n].values() for b in group]
         for child in removed:
@@ -351,7 +352,16 @@ class NestedTree:
             else:
                 del self.bins[bin_key], self.bin_node[bin_key]
         self.n_live -= dropped
-        self._reset_node(node)
+        # Restart from the node's own map with the prior's confidence, not from scratch
+        # (zero at the root): the kept samples may excite only a few input directions
+        # (on the reach task, the trials after a chop converge on the goal and teach
+        # little more than "no move at the goal"); from zero the map would stay zero
+        # in the others, the arm would stop moving and its samples would never excite
+        # them again. Samples after the change overrule the old map where they say
+        # anything, as they did a fresh prior.
+        self.model.restart(node)
+        if self.detectors is not None:
+            self.detectors.reset(node, self.time)
         self.model.fit(node, *self._node_samples(node, self.max_train))
         event = {
             "sample": self.time,

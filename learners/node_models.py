@@ -12,7 +12,7 @@ the coarser fit only as far as its data asks.
 conjugate gradient (scipy) on the node's samples when created and every
 ``retrain_every`` samples routed through it.
 
-Both expose: ``ensure_capacity``, ``init_node``, ``fit``, ``learn_path`` (prequential
+Both expose: ``ensure_capacity``, ``init_node``, ``restart``, ``fit``, ``learn_path`` (prequential
 squared errors of the path's nodes and the nodes due for a refit), ``predict``,
 ``predict_many`` and ``nbytes``.
 """
@@ -105,6 +105,11 @@ class LinearNodes(_NodeArrays):
             weights[:, :-1] = slopes * scale
             weights[:, -1] = parent_weights[:, -1] + slopes @ shift
             self.state[node, self._weights] = weights.ravel()
+
+    def restart(self, node: int) -> None:
+        """Keep ``node``'s map but forget its confidence: P = v I (after a chop-down)."""
+        m = self.n_inputs + 1
+        self.state[node, self._covariance] = (self.prior_variance * np.eye(m)).ravel()
 
     def fit(self, node: int, inputs: np.ndarray, outputs: np.ndarray) -> None:
         """Batch update of ``node`` from its current state on samples (rows), exactly the
@@ -215,6 +220,10 @@ class FeedForwardNodes(_NodeArrays):
         else:
             u[:] = self.rng.normal(0.0, 1.0 / np.sqrt(self.n_inputs + 1), size=u.shape)
         self.state[node, self._parameters] = theta
+
+    def restart(self, node: int) -> None:
+        """Keep ``node``'s net (its next training starts from it; after a chop-down)."""
+        self.since_training[node] = 0
 
     def _forward(self, theta: np.ndarray, z: np.ndarray):
         u, v = self._split_parameters(theta)

@@ -81,8 +81,12 @@ def test_nested_chops_on_a_change_and_recovers_faster_than_without_chop():
     assert before == curves[False][n_before // window - 1]  # identical until the change
     events = nets[True].events
     assert events and all(event["sample"] > n_before for event in events)
-    assert events[0]["sample"] <= n_before + 200  # detected promptly
-    assert any(event["depth"] == 0 for event in events)  # a global change restarts the root
+    # Detected within a few hundred samples per depth-1 region (32 of them share the
+    # stream): the root's own (global linear) error rises only ~e-fold here, below what
+    # its detector must tolerate on the reach task, so the change is found region by
+    # region by the nodes whose error rises ~50-fold.
+    assert events[0]["sample"] <= n_before + 2000
+    assert len({event["sample"] for event in events if event["depth"] <= 1}) >= 8
 
     def recovery_window(curve):
         recovered = np.flatnonzero(curve[n_before // window :] <= 1.25 * before)
@@ -90,6 +94,48 @@ def test_nested_chops_on_a_change_and_recovers_faster_than_without_chop():
 
     assert recovery_window(curves[True]) < recovery_window(curves[False])
     assert np.isfinite(recovery_window(curves[True]))
+
+
+def test_nested_after_a_root_chop_keeps_its_map_splits_again_and_recovers():
+    """Regression: a root chop used to restart the root from the zero map; on the reach
+    task the trials after it taught only "no move at the goal" (one point), so the map
+    stayed zero, the arm stopped and the tree never split again."""
+    rng = np.random.default_rng(7)
+
+    def function(x):  # a strong linear part, so the old global map is worth keeping
+        return smooth(x) + 2 * x[:, :3]
+
+    x = rng.uniform(LOW, HIGH, (6000, 5))
+    y = function(x)
+    test_x = rng.uniform(LOW, HIGH, (500, 5))
+    test_y = function(test_x)
+    design = np.hstack([x, np.ones((len(x), 1))])
+    linear = np.hstack([test_x, np.ones((len(test_x), 1))]) @ np.linalg.lstsq(design, y)[0]
+    linear_mse = np.mean(np.sum((linear - test_y) ** 2, 1))
+
+    def test_mse(net):
+        predictions = np.array([net.predict_one(p) for p in test_x])
+        return np.mean(np.sum((predictions - test_y) ** 2, 1))
+
+    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0)
+    for xi, yi in zip(x[:3000], y[:3000], strict=True):
+        net.learn_one(xi, yi)
+    before = test_mse(net)
+    event = net.chop(x[0], depth=0)  # every sample dropped, every node removed
+    assert event["nodes_removed"] > 0 and net.stats()["n_nodes"] == 1
+    # Samples at a single point excite only the intercept: elsewhere the root must keep
+    # its old (global linear) map, not fall back to zero.
+    point = np.full(5, 0.5)
+    for _ in range(100):
+        net.learn_one(point, function(point[None])[0])
+    assert test_mse(net) <= 2 * linear_mse
+    assert test_mse(net) * 3 <= np.mean(np.sum(test_y**2, 1))  # far from the zero map
+    splits = net.stats()["n_splits"]
+    for xi, yi in zip(x[3000:], y[3000:], strict=True):
+        net.learn_one(xi, yi)
+    stats = net.stats()
+    assert stats["n_splits"] > splits and stats["n_nodes"] > 1  # it grows again
+    assert test_mse(net) <= 1.5 * before
 
 
 @pytest.mark.parametrize("noise", ["gaussian", "heavy-tailed"])
