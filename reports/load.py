@@ -122,6 +122,10 @@ def load_results(directory: str | Path) -> Results:
             # A damaged cell file should not hide the rest of the run; it is listed in the
             # report as unreadable instead.
             unreadable[path.name] = f"{type(error).__name__}: {error}"
+    if manifest.get("cells"):
+        # Cells of learners or scenarios since removed from the suite are not reported.
+        expected_ids = set(manifest["cells"])
+        cells = [cell for cell in cells if cell.cell_id in expected_ids]
     failures = []
     failures_dir = directory / "failures"
     for path in sorted(failures_dir.glob("*.json")) if failures_dir.is_dir() else []:

@@ -295,7 +295,7 @@ def _check_learner(spec: LearnerSpec, path: tuple, source: Source) -> None:
     # unknown or mistyped hyperparameters before any cell runs.
     try:
         cls(low=np.zeros(5), high=np.ones(5), n_outputs=3, seed=0, **spec.hyperparameters)
-    except (TypeError, ValueError) as error:
+    except Exception as error:  # a user's learner may raise anything: report it as a user error
         raise source.error(
             (*path, "hyperparameters"), f"{spec.name} rejects these hyperparameters: {error}"
         ) from None
