@@ -5,7 +5,7 @@ share of wall time spent observing (rendering or projecting), in the learner (pr
 learn), and in the rest of the loop (FK, sample construction, bookkeeping). Measured in one
 run so the ratios compare like with like.
 
-    .venv/bin/python benchmarks/bench_task.py [--trials N]
+    .venv/bin/python benchmarks/bench_task.py [--trials N] [--learners NAME ...]
 """
 
 from __future__ import annotations
@@ -60,10 +60,11 @@ def measure(name: str, camera: str, trials: int) -> tuple[float, float, float, f
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--trials", type=int, default=200, help="trials per measurement")
+    parser.add_argument("--learners", nargs="+", default=LEARNERS, help="learners to measure")
     args = parser.parse_args()
     print(f"{'learner':<10} {'camera':<9} {'trials/s':>9} {'observe':>8} {'learner':>8} "
           f"{'rest':>6}")  # fmt: skip
-    for name in LEARNERS:
+    for name in args.learners:
         for camera in ("rendered", "fast"):
             rate, observe, learner, _ = measure(name, camera, args.trials)
             rest = 1.0 - observe - learner
