@@ -12,13 +12,19 @@ import sys
 USER_ERROR = 2
 
 
-def _cmd_validate(args) -> int:
+def _load_or_fail(reference: str):
     from scenarios import SuiteError, load_suite
 
     try:
-        suite = load_suite(args.suite)
+        return load_suite(reference)
     except SuiteError as error:
         print(f"error: {error}", file=sys.stderr)
+        return None
+
+
+def _cmd_validate(args) -> int:
+    suite = _load_or_fail(args.suite)
+    if suite is None:
         return USER_ERROR
     print(f"{args.suite}: valid suite {suite.name!r} ({suite.describe_size()})")
     return 0
@@ -46,16 +52,6 @@ def _cmd_report(args) -> int:
         return USER_ERROR
     print(f"report: {path}")
     return 0
-
-
-def _load_or_fail(reference: str):
-    from scenarios import SuiteError, load_suite
-
-    try:
-        return load_suite(reference)
-    except SuiteError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return None
 
 
 def _cmd_run(args) -> int:
