@@ -41,6 +41,11 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _NAME_RULE = "letters, digits, '-', '_' or '.', starting with a letter or digit"
 
 
+def scenario_seed(base_seed: int, seed_index: int) -> int:
+    """The seed of a scenario's plant sequence for seed index k of a suite with base seed."""
+    return int(np.random.SeedSequence([base_seed, seed_index]).generate_state(1)[0])
+
+
 def shipped_suites() -> dict[str, Path]:
     """Shipped suite names -> their YAML files."""
     return {path.stem: path for path in sorted(SUITES_DIR.glob("*.yaml"))}
@@ -119,7 +124,7 @@ class Suite:
         Depends on the base seed and the index only (not on the learner), so every learner
         of a suite sees the identical plant sequence.
         """
-        return int(np.random.SeedSequence([self.seed, seed_index]).generate_state(1)[0])
+        return scenario_seed(self.seed, seed_index)
 
 
 # ---------------------------------------------------------------------------- loading

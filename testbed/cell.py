@@ -136,12 +136,12 @@ def run_cell(
         caller writes them, so workers need no shared file system).
     """
     from plants.oscar import OscarPlant
+    from scenarios.suite import scenario_seed
     from testbed.task import ReachTask, TaskConfig
 
     started = time.perf_counter()
     scenario = _scenario_of(spec)
-    scenario_seed = int(np.random.SeedSequence([spec.suite_seed, spec.seed]).generate_state(1)[0])
-    parameters = scenario.parameters(spec.trials, scenario_seed)
+    parameters = scenario.parameters(spec.trials, scenario_seed(spec.suite_seed, spec.seed))
     drifts = scenario.drifts(spec.trials)
     task_seed, learner_seed = np.random.SeedSequence([spec.suite_seed, spec.seed, 1]).spawn(2)
     plant = OscarPlant(camera=spec.camera)
