@@ -134,8 +134,8 @@ def test_bad_learner_outputs_are_survived_and_recorded(learner, message):
     records = [task.run_trial(trial) for trial in range(4)]
     failed = [record for record in records if record.failure is not None]
     assert failed and all(message in record.failure for record in failed)
-    # The move was not executed: a trial that failed at its first step made no move.
-    assert all(len(record.errors) == 0 for record in failed if record.failure and not record.errors)
+    # Both learners fail on their first call (trial 0, step 0): that move was not executed.
+    assert records[0].failure is not None and records[0].errors == []
     assert [record.trial for record in records] == [0, 1, 2, 3]
 
 
