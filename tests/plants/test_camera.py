@@ -198,7 +198,9 @@ def test_any_pose_gives_a_well_formed_observation(shared_rendered_plant, q, targ
     for observation in (plant.observe(), plant.observe_fast()):
         if observation.visible:
             assert observation.area > 0 and math.isfinite(observation.x + observation.y)
-            half_width = NOMINAL.image_width / 2
+            # A sliver clipped at the far border has its centroid up to half a pixel past the
+            # last pixel centre: the image spans [-W/2, W/2 + 0.5] about the believed centre.
+            half_width = NOMINAL.image_width / 2 + 0.5
             assert abs(observation.x) <= half_width and abs(observation.y) <= half_width
         else:
             assert observation == NOT_VISIBLE or (
