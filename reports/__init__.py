@@ -58,7 +58,9 @@ def build_report(
     observations = tables.all_observations(results, criterion)
     summaries = tables.summarize_observations(observations)
     tables.write_summary_csv(summaries, out / "summary.csv")
-    figure_files, notes = figures.build_figures(results, observations, summaries, figures_dir)
+    figure_files, notes = figures.build_figures(
+        results, observations, summaries, figures_dir, criterion
+    )
     if paper is None:
         paper = results.suite == "paper"
     title, blocks = document.build_document(

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import math
-
 from reports import metrics, tables
 from reports.figures import FigureFile, safe_name
+from reports.formatting import interval_note, millimetres, number, p_value, with_ci
 from reports.load import Results
 from reports.paper import paper_claims
 from reports.render import (
@@ -17,39 +16,27 @@ from reports.render import (
     Preformatted,
     Table,
 )
-from reports.statistics import PairedComparison, Summary
+from reports.statistics import Summary
+from reports.summary import summary_section
 from reports.tables import METRICS, Observation, SummaryRow
 
 
-def number(value: float, digits: int = 3) -> str:
-    """A value for a table: 3 significant digits, "n.r." (not reached) for +inf."""
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    if math.isinf(value):
-        return "n.r." if value > 0 else "-inf"
-    if abs(value) >= 10**digits:
-        return f"{value:.0f}"
-    return f"{value:.{digits}g}"
+def cameras_used(results: Results) -> str:
+    """The camera of every completed cell, as recorded in the cells themselves."""
+    cameras: dict[str, int] = {}
+    for cell in results.cells:
+        camera = str(cell.config.get("camera", "?"))
+        cameras[camera] = cameras.get(camera, 0) + 1
+    if len(cameras) == 1:
+        return f"{next(iter(cameras))} (all {len(results.cells)} cells)"
+    return ", ".join(f"{camera} ({n} cells)" for camera, n in sorted(cameras.items()))
 
 
-def with_ci(summary: Summary | None, digits: int = 3) -> str:
-    """ "median [CI low, CI high]" (CI omitted when undefined), and censored seeds."""
-    if summary is None or summary.n == 0:
-        return "-"
-    text = number(summary.median, digits)
-    if not math.isnan(summary.ci_low):
-        text += f" [{number(summary.ci_low, digits)}, {number(summary.ci_high, digits)}]"
-    if summary.n_censored:
-        text += f" ({summary.n_censored}/{summary.n} cens.)"
-    return text
-
-
-def p_value(comparison: PairedComparison | None) -> str:
-    if comparison is None:
-        return "(best)"
-    if math.isnan(comparison.p_value):
-        return f"- (n={comparison.n_pairs})"
-    return f"{comparison.p_value:.3g} (n={comparison.n_pairs})"
+def _overrides(manifest: dict) -> str:
+    overrides = manifest.get("overrides")
+    if isinstance(overrides, dict) and overrides:
+        return ", ".join(f"{key} = {value}" for key, value in sorted(overrides.items()))
+    return "none recorded"
 
 
 def _run_section(results: Results) -> list[Block]:
@@ -57,6 +44,8 @@ def _run_section(results: Results) -> list[Block]:
     expected = len(results.expected) or len(results.cells)
     rows = [
         ("suite", results.suite),
+        ("camera", cameras_used(results)),
+        ("command-line overrides", _overrides(manifest)),
         ("suite hash", str(manifest.get("suite_hash", "-"))),
         ("git revision", str(manifest.get("git_revision") or "-")),
         ("host", str(manifest.get("host", "-"))),
@@ -76,7 +65,12 @@ def _run_section(results: Results) -> list[Block]:
         Table(("run", ""), tuple(rows)),
     ]
     if manifest.get("suite_definition"):
-        blocks.append(Preformatted(str(manifest["suite_definition"]), "suite definition (YAML)"))
+        blocks.append(
+            Preformatted(
+                str(manifest["suite_definition"]),
+                "suite definition (YAML, as written; the camera row above is what ran)",
+            )
+        )
     return blocks
 
 
@@ -131,16 +125,16 @@ def _drift_table(drifts: list[dict]) -> Table:
 
 
 def _ranking_table(
-    results: Results,
     observations: list[Observation],
     summaries: list[SummaryRow],
     scenario: str,
     drift_list: list[str],
 ) -> Table:
     ranking = tables.rank_learners(observations, summaries, scenario)
-    headers = ["rank", "learner", "n", "mean e3 (mm) [95 % CI]", "final e3 (mm)", "success (%)"]
-    headers += [f"T_rec (trials): {d}" for d in drift_list]
-    headers += ["learner CPU (s)", "Wilcoxon p vs best (mean e3)"]
+    span = "after the first onset" if drift_list else "over the whole run"
+    headers = ["rank", "learner", "n", f"mean e3 {span} (mm)", "final e3 (mm)", "success (%)"]
+    headers += [f"T_rec common (trials): {d}" for d in drift_list]
+    headers += ["learner CPU (s)", "paired p vs best (mean e3)"]
     rows = []
     for row in ranking:
 
@@ -148,93 +142,121 @@ def _ranking_table(
             summary = tables.lookup(summaries, scenario, learner, metric, drift)
             if summary is None or summary.n == 0:
                 return "-"
-            text = number(summary.median)
-            return text + (f" ({summary.n_censored} cens.)" if summary.n_censored else "")
+            shown = millimetres if METRICS[metric].unit == "mm" else number
+            text = shown(summary.median)
+            return text + (f" ({summary.n_censored} n.r.)" if summary.n_censored else "")
 
         rows.append(
             (
                 "ref." if row.rank is None else str(row.rank),
                 row.learner,
                 str(row.key.n),
-                with_ci(row.key),
+                with_ci(row.key, mm=True),
                 median("final_e3"),
                 median("success_rate"),
-                *(median("t_rec_trials", d) for d in drift_list),
+                *(median("t_rec_common", d) for d in drift_list),
                 median("learner_cpu"),
                 "-" if row.rank is None else p_value(row.versus_best),
             )
         )
     best = next((r.learner for r in ranking if r.rank == 1), "-")
+    n_seeds = min((r.key.n for r in ranking), default=0)
     return Table(
         tuple(headers),
         tuple(rows),
-        f"Ranking by median mean e3 after the first onset (lower is better); best: {best}; "
-        "references (oracle) are shown, not ranked.",
+        f"Ranked by the median over seeds of the mean e3 {span} (lower is better); best: "
+        f"{best}. Final e3: median of the last {metrics.FINAL_TRIALS} trials. References "
+        f"(the oracle) are shown, not ranked. {interval_note(n_seeds)}",
     )
+
+
+RECOVERY_HEADERS = (
+    "drift",
+    "learner",
+    "n",
+    "common level L (mm)",
+    "T_rec common (trials)",
+    "relapse common (% windows / worst mm)",
+    "post-drift e3 (mm)",
+    "own baseline b (mm)",
+    "T_rec own (trials)",
+    "T_rec own (samples)",
+    "T_rec own (CPU s)",
+    "relapse own (% windows / worst mm)",
+    "peak excess (mm)",
+    "regret (mm trials)",
+    "ramp / tracking excess (mm)",
+    "detection delay (trials)",
+    "p vs first (T_rec common)",
+)
+
+
+def _relapse(share: Summary | None, peak: Summary | None) -> str:
+    if share is None or share.n == 0:
+        return "-"
+    return f"{number(share.median)} / {millimetres(peak.median) if peak else '-'}"
 
 
 def _recovery_table(
     observations: list[Observation],
     summaries: list[SummaryRow],
     scenario: str,
-    learners: list[str],
     drifts: list[dict],
-    best: str | None,
 ) -> Table | None:
-    headers = (
-        "drift",
-        "learner",
-        "n",
-        "baseline b (mm)",
-        "T_rec (trials) [95 % CI]",
-        "T_rec (samples)",
-        "T_rec (CPU s)",
-        "peak excess (mm)",
-        "regret (mm trials)",
-        "ramp / tracking excess (mm)",
-        "detection delay (trials)",
-        f"p vs {best} (T_rec)",
-    )
     rows = []
     for name in tables.drift_names(drifts):
-        for learner in learners:
+        ranks = tables.rank_recovery(observations, summaries, scenario, name)
+        order = [rank.learner for rank in ranks]
+        first = order[0] if order else None
+        others = [o.learner for o in observations if o.scenario == scenario]
+        for learner in [*order, *(who for who in dict.fromkeys(others) if who not in order)]:
 
             def get(metric: str, learner: str = learner, name: str = name) -> Summary | None:
                 return tables.lookup(summaries, scenario, learner, metric, name)
 
             tracking = get("tracking_excess") or get("ramp_mean_excess")
-            trials = get("t_rec_trials")
-            if trials is None and tracking is None:
+            own = get("t_rec_trials")
+            if own is None and tracking is None:
                 continue
             comparison = None
-            if best and learner != best and trials is not None:
+            if first and learner != first and get("t_rec_common") is not None:
                 comparison = tables.compare(
-                    observations, scenario, learner, best, "t_rec_trials", name
+                    observations, scenario, learner, first, "t_rec_common", name
                 )
             rows.append(
                 (
                     name,
                     learner,
-                    str((trials or tracking).n),
-                    with_ci(get("baseline_e3")),
-                    with_ci(trials),
+                    str((own or tracking).n),
+                    with_ci(get("common_level"), mm=True),
+                    with_ci(get("t_rec_common")),
+                    _relapse(get("relapse_share_common"), get("relapse_peak_common")),
+                    with_ci(get("post_drift_e3"), mm=True),
+                    with_ci(get("baseline_e3"), mm=True),
+                    with_ci(own),
                     with_ci(get("t_rec_samples")),
                     with_ci(get("t_rec_cpu")),
-                    with_ci(get("peak_excess")),
-                    with_ci(get("recovery_regret")),
-                    with_ci(tracking),
+                    _relapse(get("relapse_share"), get("relapse_peak")),
+                    with_ci(get("peak_excess"), mm=True),
+                    with_ci(get("recovery_regret"), mm=True),
+                    with_ci(tracking, mm=True),
                     with_ci(get("detection_delay")),
-                    "-" if trials is None else p_value(comparison),
+                    "-" if get("t_rec_common") is None or learner == first else p_value(comparison),
                 )
             )
     if not rows:
         return None
     return Table(
-        headers,
+        RECOVERY_HEADERS,
         tuple(rows),
-        "Median over seeds [bootstrap 95 % CI]; n.r. = not reached (half or more of the seeds "
-        "censored); cens. = seeds that did not recover (their regret and peak run to the "
-        "horizon). Paired Wilcoxon p against the scenario's best-ranked learner.",
+        "Per drift, learners in recovery order (T_rec against the common level, ties broken "
+        "by post-drift e3); the oracle is a reference. Median over seeds with its interval; "
+        "n.r. = not reached (half or more of the seeds censored); k/n n.r. = censored seeds "
+        "(their regret and peak run to the horizon). Relapse: after recovering, the share of "
+        "later windows above the threshold and the worst window median above it. T_rec own "
+        "uses each learner's own baseline, b (1 + rho) + delta: a learner that was poor "
+        "before the drift recovers at once by it, so verdicts use the common level.",
+        collapsed=True,
     )
 
 
@@ -287,11 +309,10 @@ def _scenario_section(
         for n, d in zip(tables.drift_names(drifts), drifts, strict=True)
         if d.get("kind") != "random_walk"
     ]
-    blocks.append(_ranking_table(results, observations, summaries, scenario, recoverable))
+    blocks.append(_ranking_table(observations, summaries, scenario, recoverable))
+    blocks += _figure(figures, f"aligned_{safe_name(scenario)}")
     blocks += _figure(figures, f"curves_{safe_name(scenario)}")
-    ranking = tables.rank_learners(observations, summaries, scenario)
-    best = next((r.learner for r in ranking if r.rank == 1), None)
-    table = _recovery_table(observations, summaries, scenario, learners, drifts, best)
+    table = _recovery_table(observations, summaries, scenario, drifts)
     if table is not None:
         blocks += [Heading(3, "Recovery"), table]
     chops = _chop_table(summaries, scenario, learners)
@@ -331,9 +352,13 @@ def _definitions_section(criterion: metrics.RecoveryCriterion) -> list[Block]:
         Heading(2, "Definitions", "definitions"),
         Paragraph(
             f"Recovery criterion: W = {criterion.window} trials, rho = {criterion.rho:g}, "
-            f"delta = {criterion.delta * 1000:g} mm. Statistics over seeds: median, IQR, "
-            "percentile bootstrap 95 % CI of the median (scipy.stats.bootstrap, 2000 "
-            "resamples), paired Wilcoxon signed-rank tests on shared seeds."
+            f"delta = {criterion.delta * 1000:g} mm. Statistics over seeds: median, IQR, and "
+            "the distribution-free interval of the median from order statistics, whose "
+            "coverage is exact: 95 % or more from 6 seeds on, the range over seeds below "
+            "(coverage 1 - 2^(1-n): 50 % for 2 seeds, 75 % for 3, 94 % for 5). Paired exact "
+            "Wilcoxon signed-rank tests on shared seeds, shown with the smallest p attainable "
+            "with that many pairs (2^(1-n)). Errors below 0.001 mm (the oracle's numerical "
+            "noise) are shown as < 0.001."
         ),
         Table(("metric (summary.csv)", "unit", "definition"), rows),
         Preformatted(metrics.__doc__ or "", "exact definitions (reports/metrics.py)"),
@@ -353,6 +378,7 @@ def build_document(
     """(title, blocks) of the whole report."""
     title = f"Adaptation report: {results.suite}"
     blocks: list[Block] = [Heading(1, title)]
+    blocks += summary_section(results, observations, summaries)
     blocks += _run_section(results)
     blocks += _completeness_section(results, notes)
     if paper:
@@ -369,7 +395,8 @@ def build_document(
         BulletList(
             (
                 "summary.csv: one row per scenario x learner x drift x metric with n, "
-                "censored seeds, median, quartiles and bootstrap 95 % CI",
+                "censored seeds, median, quartiles, the interval of the median and its "
+                "coverage (ci_low, ci_high, ci_coverage)",
                 "report.md: this report in Markdown (figures linked from figures/)",
                 "figures/: every figure as PNG and SVG",
             )

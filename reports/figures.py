@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import math
 import warnings
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib.colors
 import matplotlib.image
 import numpy as np
-from matplotlib import colormaps
 
 # Figures are built on matplotlib.figure.Figure directly, not pyplot: no global figure
 # state, no backend switch forced on whoever imports this module, and headless by nature.
@@ -35,9 +34,40 @@ from reports.tables import (
 
 #: Width of the centred running median drawn on learning curves, trials (display only).
 SMOOTHING = 11
-#: Lowest e3 drawn on log axes, mm: the oracle's near-zero errors would squash the rest.
-E3_FLOOR_MM = 0.01
+#: e3 below this (mm) is numerical noise (the oracle's): not drawn on log axes, where it
+#: would squash every learner into the top decade; a note says so instead.
+E3_RESOLUTION_MM = 1e-3
 PNG_DPI = 110
+#: Most drifts drawn in one drift-aligned figure (the rest are in the tables).
+MAX_ALIGNED_DRIFTS = 6
+#: Up to this many seeds, each seed is also drawn as a thin line.
+THIN_LINE_SEEDS = 5
+
+
+@dataclass(frozen=True)
+class Style:
+    """How one learner is drawn: colour, line style and marker."""
+
+    color: str
+    linestyle: object
+    marker: str
+
+
+#: Okabe and Ito's colour-blind-safe palette (2008), black and grey aside.
+PALETTE = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442")
+LINESTYLES = ("-", "--", "-.", ":", (0, (5, 1.5)), (0, (3, 1, 1, 1, 1, 1)))
+MARKERS = ("o", "s", "D", "^", "v", "P", "X", "*")
+#: Fixed styles of the shipped learner labels, so a label looks the same in every figure
+#: of every suite; other labels get a style derived from a hash of the label itself.
+KNOWN_STYLES = {
+    "nested": Style("#0072B2", "-", "o"),
+    "mlp": Style("#E69F00", "--", "s"),
+    "kohonen": Style("#009E73", "-.", "D"),
+    "nested-ff": Style("#CC79A7", (0, (5, 1.5)), "^"),
+    "river-hatr": Style("#56B4E9", (0, (3, 1, 1, 1, 1, 1)), "v"),
+    "nested-frozen": Style("#7F7F7F", ":", "X"),
+    "oracle": Style("#000000", "--", ""),
+}
 
 
 @dataclass(frozen=True)
@@ -57,17 +87,57 @@ def safe_name(text: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "-" for c in text)
 
 
+def learner_style(learner: str) -> Style:
+    """The style of a learner label: fixed for the shipped labels; references black and
+    dashed; frozen baselines grey and dotted; any other label a (colour, line style,
+    marker) chosen by a hash of the label, so it never depends on the other learners."""
+    if learner in KNOWN_STYLES:
+        return KNOWN_STYLES[learner]
+    code = zlib.crc32(learner.encode("utf-8"))
+    marker = MARKERS[code % len(MARKERS)]
+    if is_reference(learner):
+        return Style("#000000", "--", "")
+    if "frozen" in learner.lower():
+        return Style("#7F7F7F", ":", marker)
+    code //= len(MARKERS)
+    color = PALETTE[code % len(PALETTE)]
+    return Style(color, LINESTYLES[(code // len(PALETTE)) % len(LINESTYLES)], marker)
+
+
 def learner_colors(learners: list[str]) -> dict[str, str]:
-    """One stable colour per learner (tab10 order); references are black."""
-    palette = colormaps["tab10"].colors
-    colors, index = {}, 0
-    for learner in learners:
-        if is_reference(learner):
-            colors[learner] = "black"
-        else:
-            colors[learner] = matplotlib.colors.to_hex(palette[index % len(palette)])
-            index += 1
-    return colors
+    """{label: colour} from ``learner_style``."""
+    return {learner: learner_style(learner).color for learner in learners}
+
+
+def _line_kwargs(learner: str, n_points: int) -> dict:
+    style = learner_style(learner)
+    return {
+        "color": style.color,
+        "ls": style.linestyle,
+        "marker": style.marker or None,
+        "markevery": max(1, n_points // 10),
+        "ms": 4,
+    }
+
+
+def _is_noise(series_mm: list[np.ndarray]) -> bool:
+    """True when every finite value is below E3_RESOLUTION_MM (the oracle's e3)."""
+    finite = [s[np.isfinite(s)] for s in series_mm]
+    values = np.concatenate(finite) if finite else np.empty(0)
+    return values.size > 0 and bool(np.all(values < E3_RESOLUTION_MM))
+
+
+def _noise_note(axis, learners: list[str]) -> None:
+    if learners:
+        axis.text(
+            0.01,
+            0.01,
+            f"{', '.join(learners)}: e3 < {E3_RESOLUTION_MM:g} mm on every trial (not drawn)",
+            transform=axis.transAxes,
+            fontsize=7,
+            color="0.25",
+            va="bottom",
+        )
 
 
 def _stack(series: list[np.ndarray]) -> np.ndarray:
@@ -114,28 +184,27 @@ def _shade_drifts(axis, drifts: list[dict]) -> None:
 
 
 def draw_learning_curves(
-    scenario: str, curves: dict[str, list[np.ndarray]], drifts: list[dict], colors: dict
+    scenario: str, curves: dict[str, list[np.ndarray]], drifts: list[dict]
 ) -> Figure:
     """e3 (mm) per trial: per learner the median over seeds (of a running median over
-    SMOOTHING trials per seed) with the IQR band; references as a dashed line."""
+    SMOOTHING trials per seed) with the IQR band; references as a dashed line, or a note
+    when their e3 is numerical noise."""
     figure = Figure(figsize=(10, 4.2), layout="constrained")
     axis = figure.subplots()
+    noise = []
     for learner, series in curves.items():
         smoothed = [metrics.rolling_centered_median(s * MM, SMOOTHING) for s in series]
+        if _is_noise(smoothed):
+            noise.append(learner)
+            continue
         median, q1, q3 = _band(_stack(smoothed))
         trials = np.arange(median.size)
-        median = np.maximum(median, E3_FLOOR_MM)
-        if is_reference(learner):
-            axis.plot(
-                trials, median, color="black", ls="--", lw=1.2, label=_label(learner, len(series))
-            )
-            continue
-        color = colors[learner]
-        axis.plot(trials, median, color=color, lw=1.4, label=_label(learner, len(series)))
-        if len(series) > 1:
-            low, high = np.maximum(q1, E3_FLOOR_MM), np.maximum(q3, E3_FLOOR_MM)
-            axis.fill_between(trials, low, high, color=color, alpha=0.2, lw=0)
+        kwargs = _line_kwargs(learner, median.size)
+        axis.plot(trials, median, lw=1.4, label=_label(learner, len(series)), **kwargs)
+        if len(series) > 1 and not is_reference(learner):
+            axis.fill_between(trials, q1, q3, color=kwargs["color"], alpha=0.15, lw=0)
     _shade_drifts(axis, drifts)
+    _noise_note(axis, noise)
     axis.set_yscale("log")
     axis.set_xlabel("trial")
     axis.set_ylabel("e3: grasp error after 3 moves (mm)")
@@ -146,30 +215,139 @@ def draw_learning_curves(
     return figure
 
 
+@dataclass(frozen=True)
+class AlignedDrift:
+    """What a drift-aligned panel needs: the drift, its horizon, the common threshold (mm,
+    median over seeds) and each learner's median T_rec (common), trials after tau."""
+
+    name: str
+    onset: int
+    tau: int
+    horizon: int
+    threshold_mm: float
+    t_rec: dict[str, float]
+
+
+def draw_aligned(
+    scenario: str, curves: dict[str, list[np.ndarray]], panels: list[AlignedDrift], window: int
+) -> Figure:
+    """e3 (mm) against trials since each drift's onset, from -W to the horizon: median
+    over seeds of a running median per seed, individual seeds as thin lines when few;
+    the common threshold dashed, each learner's median T_rec (common) as a tick."""
+    columns = min(len(panels), 3)
+    rows = math.ceil(len(panels) / columns)
+    figure = Figure(figsize=(max(6.5, 4.6 * columns), 3.4 * rows + 0.6), layout="constrained")
+    axes = figure.subplots(rows, columns, squeeze=False)
+    for axis in axes.flat[len(panels) :]:
+        axis.set_visible(False)
+    for axis, panel in zip(axes.flat, panels, strict=False):
+        start = max(0, panel.onset - window)
+        noise = []
+        for learner, series in curves.items():
+            smoothed = [
+                metrics.rolling_centered_median(s[start : panel.horizon] * MM, 5) for s in series
+            ]
+            if _is_noise(smoothed):
+                noise.append(learner)
+                continue
+            median = _band(_stack(smoothed))[0]
+            since = np.arange(median.size) + start - panel.onset
+            kwargs = _line_kwargs(learner, median.size)
+            if len(series) <= THIN_LINE_SEEDS and not is_reference(learner):
+                for seed_curve in smoothed:
+                    axis.plot(
+                        since[: seed_curve.size],
+                        seed_curve,
+                        color=kwargs["color"],
+                        ls=kwargs["ls"],
+                        lw=0.5,
+                        alpha=0.35,
+                    )
+            axis.plot(since, median, lw=1.5, label=_label(learner, len(series)), **kwargs)
+            t_rec = panel.t_rec.get(learner, math.nan)
+            if math.isfinite(t_rec):
+                axis.axvline(
+                    panel.tau - panel.onset + t_rec,
+                    color=kwargs["color"],
+                    ls=kwargs["ls"],
+                    lw=1.0,
+                    alpha=0.9,
+                )
+        if math.isfinite(panel.threshold_mm):
+            axis.axhline(panel.threshold_mm, color="0.2", lw=1.0, ls=(0, (2, 2)))
+            axis.annotate(
+                "common threshold",
+                (1.0, panel.threshold_mm),
+                xycoords=("axes fraction", "data"),
+                xytext=(-2, 2),
+                textcoords="offset points",
+                ha="right",
+                va="bottom",
+                fontsize=7,
+            )
+        axis.axvline(0, color="0.35", lw=1)
+        if panel.tau > panel.onset:
+            axis.axvspan(0, panel.tau - panel.onset, color="0.5", alpha=0.15, lw=0)
+        _noise_note(axis, noise)
+        axis.set_yscale("log")
+        axis.set_xlim(start - panel.onset, panel.horizon - panel.onset)
+        axis.set_xlabel("trials since onset")
+        axis.set_ylabel("e3 (mm)")
+        axis.set_title(panel.name, fontsize=9)
+        axis.grid(True, which="major", alpha=0.3)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    if handles:
+        figure.legend(
+            handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=8
+        )
+    figure.suptitle(f"{scenario}: e3 around each drift", fontsize=10)
+    return figure
+
+
+def _censored_arrow(axis, x: float, bound: float, color: str) -> None:
+    """A censored median: an arrow up from its censoring bound, labelled, not a number."""
+    axis.annotate(
+        "",
+        xy=(x, bound * 1.18 + 1.5),
+        xytext=(x, bound),
+        arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.5},
+    )
+    axis.annotate(
+        "n.r.",
+        (x, bound * 1.18 + 1.5),
+        xytext=(0, 2),
+        textcoords="offset points",
+        fontsize=7,
+        ha="center",
+        va="bottom",
+    )
+
+
 def draw_recovery(
     scenarios: list[str],
     observations: list[Observation],
     summaries: list[SummaryRow],
     drifts_of: dict[str, list[str]],
     learners_of: dict[str, list[str]],
-    colors: dict,
 ) -> Figure:
-    """T_rec (trials) per learner and drift: seeds as dots (censored: hollow triangles at
-    their lower bound), the median as a diamond with its bootstrap 95 % CI."""
+    """T_rec (common level, trials) per learner and drift: seeds as dots (censored: hollow
+    triangles at their censoring bound), the median as a diamond with its interval; a
+    censored median as an arrow up from its bound."""
     n = len(scenarios)
     columns = min(n, 2)
     rows = math.ceil(n / columns)
-    figure = Figure(figsize=(6.0 * columns, 3.8 * rows), layout="constrained")
+    figure = Figure(figsize=(6.4 * columns, 4.0 * rows), layout="constrained")
     axes = figure.subplots(rows, columns, squeeze=False)
     for axis in axes.flat[n:]:
         axis.set_visible(False)
     for axis, scenario in zip(axes.flat, scenarios, strict=False):
-        drifts, learners = drifts_of[scenario], learners_of[scenario]
-        values = [o for o in observations if o.scenario == scenario and o.metric == "t_rec_trials"]
-        top = max((o.value for o in values), default=1.0)
-        top = top * 1.15 + 2.0
+        drifts = drifts_of[scenario]
+        learners = [who for who in learners_of[scenario] if not is_reference(who)]
+        values = [o for o in observations if o.scenario == scenario and o.metric == "t_rec_common"]
+        top = max((o.value for o in values), default=1.0) * 1.3 + 3.0
         width = 0.8 / max(1, len(learners))
         for j, learner in enumerate(learners):
+            style = learner_style(learner)
             for i, drift in enumerate(drifts):
                 x = i - 0.4 + width * (j + 0.5)
                 seeds = [o for o in values if o.learner == learner and o.drift == drift]
@@ -180,43 +358,47 @@ def draw_recovery(
                         o.value,
                         marker="^" if o.censored else "o",
                         ms=5 if o.censored else 3,
-                        mfc="none" if o.censored else colors[learner],
-                        mec=colors[learner],
+                        mfc="none" if o.censored else style.color,
+                        mec=style.color,
                         ls="none",
                         alpha=0.7,
                     )
-                summary = lookup(summaries, scenario, learner, "t_rec_trials", drift)
+                summary = lookup(summaries, scenario, learner, "t_rec_common", drift)
                 if summary is None or summary.n == 0:
                     continue
-                median = summary.median if math.isfinite(summary.median) else top
-                low = summary.ci_low if math.isfinite(summary.ci_low) else median
-                high = summary.ci_high if math.isfinite(summary.ci_high) else top
-                if math.isnan(summary.ci_low):
-                    low = high = median
+                label = _label(learner, summary.n) if i == 0 else None
+                if not math.isfinite(summary.median):
+                    bound = max(o.value for o in seeds if o.censored)
+                    axis.plot(
+                        x,
+                        bound,
+                        marker=style.marker or "D",
+                        ms=7,
+                        color=style.color,
+                        mec="black",
+                        ls="none",
+                        label=label,
+                    )
+                    _censored_arrow(axis, x, bound, style.color)
+                    continue
+                low = summary.ci_low if math.isfinite(summary.ci_low) else summary.median
+                high = summary.ci_high if math.isfinite(summary.ci_high) else summary.median
                 axis.errorbar(
                     x,
-                    median,
-                    yerr=[[max(0.0, median - low)], [max(0.0, high - median)]],
-                    marker="D",
+                    summary.median,
+                    yerr=[[max(0.0, summary.median - low)], [max(0.0, high - summary.median)]],
+                    marker=style.marker or "D",
                     ms=7,
-                    color=colors[learner],
+                    color=style.color,
                     mec="black",
                     capsize=3,
-                    label=_label(learner, summary.n) if i == 0 else None,
+                    label=label,
                 )
-                if not math.isfinite(summary.median):
-                    axis.annotate(
-                        "n.r.",
-                        (x, top),
-                        xytext=(0, 7),
-                        textcoords="offset points",
-                        fontsize=7,
-                        ha="center",
-                        va="bottom",
-                    )
+                if not math.isfinite(summary.ci_high):
+                    _censored_arrow(axis, x, summary.median, style.color)
         axis.set_xticks(range(len(drifts)), drifts, fontsize=8)
         axis.set_ylim(-1, top * 1.12)
-        axis.set_ylabel("T_rec (trials)")
+        axis.set_ylabel("T_rec to the common level (trials)")
         axis.set_title(scenario, fontsize=10)
         axis.grid(True, axis="y", alpha=0.3)
         if not axis.get_legend_handles_labels()[0]:
@@ -225,21 +407,15 @@ def draw_recovery(
         axis.legend(
             fontsize=7,
             loc="upper center",
-            bbox_to_anchor=(0.5, -0.1),
+            bbox_to_anchor=(0.5, -0.12),
             ncols=min(3, len(learners)),
             frameon=False,
         )
-    figure.suptitle(
-        "Recovery time after each drift: median and bootstrap 95 % CI (diamonds), seeds "
-        "(dots; hollow ^ = not recovered, at its lower bound; n.r. = median not reached)",
-        fontsize=10,
-    )
+    figure.suptitle("Recovery time to the common level", fontsize=10)
     return figure
 
 
-def draw_moves(
-    scenarios: list[str], moves_of: dict[str, dict[str, list[np.ndarray]]], colors: dict
-) -> Figure:
+def draw_moves(scenarios: list[str], moves_of: dict[str, dict[str, list[np.ndarray]]]) -> Figure:
     """Per scenario, the share of trials (pooled over seeds) that reached 1 mm within k
     moves, k = 1..21: the distribution of moves to 1 mm; its end is the success rate."""
     n = len(scenarios)
@@ -260,9 +436,8 @@ def draw_moves(
                 ks,
                 share,
                 where="post",
-                color=colors[learner],
-                ls="--" if is_reference(learner) else "-",
                 label=_label(learner, len(series)),
+                **_line_kwargs(learner, len(ks)),
             )
         axis.set_xlabel("moves (1 ballistic + feedback steps)")
         axis.set_ylabel("trials at 1 mm (%)")
@@ -272,37 +447,35 @@ def draw_moves(
         axis.set_title(scenario, fontsize=10)
         axis.grid(True, alpha=0.3)
         axis.legend(fontsize=7, loc="lower right")
-    figure.suptitle("Moves to 1 mm: cumulative share of trials, all trials pooled over seeds")
+    figure.suptitle("Moves to 1 mm: cumulative share of trials, pooled over seeds", fontsize=10)
     return figure
 
 
 def draw_cpu(
-    scenario: str,
-    cpu: dict[str, list[np.ndarray]],
-    curves: dict[str, list[np.ndarray]],
-    colors: dict,
+    scenario: str, cpu: dict[str, list[np.ndarray]], curves: dict[str, list[np.ndarray]]
 ) -> Figure:
     """Left: cumulative learner CPU seconds per trial. Right: e3 against cumulative CPU
     (the seed's Fig. 4 bottom row). Medians over seeds; IQR band on the left."""
     figure = Figure(figsize=(11.5, 3.8), layout="constrained")
     left, right = figure.subplots(1, 2)
     for learner, series in cpu.items():
-        color, style = colors[learner], "--" if is_reference(learner) else "-"
         median, q1, q3 = _band(_stack(series))
         trials = np.arange(median.size)
-        left.plot(trials, median, color=color, ls=style, label=_label(learner, len(series)))
+        kwargs = _line_kwargs(learner, median.size)
+        left.plot(trials, median, label=_label(learner, len(series)), **kwargs)
         if len(series) > 1:
-            left.fill_between(trials, q1, q3, color=color, alpha=0.2, lw=0)
+            left.fill_between(trials, q1, q3, color=kwargs["color"], alpha=0.15, lw=0)
         smoothed = [metrics.rolling_centered_median(s * MM, SMOOTHING) for s in curves[learner]]
-        e3_median = np.maximum(_band(_stack(smoothed))[0], E3_FLOOR_MM)
+        if _is_noise(smoothed):
+            continue
+        e3_median = _band(_stack(smoothed))[0]
         length = min(e3_median.size, median.size)
         positive = median[:length] > 0
         right.plot(
             median[:length][positive],
             e3_median[:length][positive],
-            color=color,
-            ls=style,
             label=_label(learner, len(series)),
+            **kwargs,
         )
     left.set_yscale("log")
     left.set_xlabel("trial")
@@ -313,8 +486,8 @@ def draw_cpu(
     right.set_ylabel("e3 (mm)")
     for axis in (left, right):
         axis.grid(True, which="major", alpha=0.3)
-    right.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    figure.suptitle(f"{scenario}: learner CPU time")
+    left.legend(fontsize=8, loc="lower right")
+    figure.suptitle(f"{scenario}: learner CPU time", fontsize=10)
     return figure
 
 
@@ -323,7 +496,6 @@ def draw_nodes_memory(
     memory: dict[str, list[np.ndarray]],
     nodes: dict[str, list[np.ndarray]],
     drifts: list[dict],
-    colors: dict,
 ) -> Figure:
     """Left: learner memory (KiB) per trial; right: nodes per trial (the seed's Fig. 5).
     Medians over seeds with IQR bands."""
@@ -333,10 +505,10 @@ def draw_nodes_memory(
         for learner, series in data.items():
             median, q1, q3 = _band(_stack(series))
             trials = np.arange(median.size)
-            color, style = colors[learner], "--" if is_reference(learner) else "-"
-            axis.plot(trials, median, color=color, ls=style, label=_label(learner, len(series)))
+            kwargs = _line_kwargs(learner, median.size)
+            axis.plot(trials, median, label=_label(learner, len(series)), **kwargs)
             if len(series) > 1:
-                axis.fill_between(trials, q1, q3, color=color, alpha=0.2, lw=0)
+                axis.fill_between(trials, q1, q3, color=kwargs["color"], alpha=0.15, lw=0)
         _shade_drifts(axis, drifts)
         axis.set_xlabel("trial")
         axis.set_ylabel(ylabel)
@@ -348,7 +520,7 @@ def draw_nodes_memory(
             axis.set_yscale("log")
         axis.grid(True, alpha=0.3)
     right.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    figure.suptitle(f"{scenario}: learner memory and nodes")
+    figure.suptitle(f"{scenario}: learner memory and nodes", fontsize=10)
     return figure
 
 
@@ -398,16 +570,57 @@ def _snapshot_images(results: Results, scenario: str) -> tuple[list, str, list[s
     return [], "", problems
 
 
+def _aligned_panels(
+    summaries: list[SummaryRow],
+    scenario: str,
+    learners: list[str],
+    drifts: list[dict],
+    n_trials: int,
+    criterion: metrics.RecoveryCriterion,
+) -> list[AlignedDrift]:
+    panels = []
+    for drift, name, horizon in zip(
+        drifts, drift_names(drifts), metrics.horizons(drifts, n_trials), strict=True
+    ):
+        onset = int(drift["onset"])
+        if drift.get("kind") == "random_walk" or onset >= n_trials:
+            continue
+        level = next(
+            (
+                s
+                for who in learners
+                if (s := lookup(summaries, scenario, who, "common_level", name))
+            ),
+            None,
+        )
+        t_rec = {}
+        for who in learners:
+            summary = lookup(summaries, scenario, who, "t_rec_common", name)
+            if summary is not None:
+                t_rec[who] = summary.median
+        threshold = math.nan
+        if level is not None and math.isfinite(level.median):
+            threshold = MM * criterion.threshold(level.median / MM)
+        panels.append(
+            AlignedDrift(name, onset, metrics.drift_end(drift), horizon, threshold, t_rec)
+        )
+    return panels
+
+
 def build_figures(
     results: Results,
     observations: list[Observation],
     summaries: list[SummaryRow],
     directory: Path,
+    criterion: metrics.RecoveryCriterion | None = None,
 ) -> tuple[list[FigureFile], list[str]]:
-    """Draw and write every figure; returns the figures and notes on what was skipped."""
+    """Draw and write every figure; returns the figures and notes on what was skipped.
+    ``criterion`` draws the common thresholds (the drift-aligned curves start W trials
+    before each onset)."""
+    criterion = criterion or metrics.RecoveryCriterion()
+    window = criterion.window
     notes: list[str] = []
     files: list[FigureFile] = []
-    colors = learner_colors(results.learners())
     scenarios = results.scenarios()
 
     def write(figure, name, title, caption, section):
@@ -423,18 +636,39 @@ def build_figures(
         seeds = ", ".join(f"{who} n={len(cs)}" for who, cs in cells.items())
         name = safe_name(scenario)
         write(
-            draw_learning_curves(scenario, curves, drifts, colors),
+            draw_learning_curves(scenario, curves, drifts),
             f"curves_{name}",
             f"{scenario}: e3 learning curves",
             f"e3 per trial, running median over {SMOOTHING} trials per seed, then median "
             f"and IQR over seeds; drifts dashed (steps) or shaded (ramps); the 1 mm goal "
-            f"dotted; values below {E3_FLOOR_MM:g} mm (the oracle) drawn at {E3_FLOOR_MM:g} "
-            f"mm. Seeds: {seeds}.",
+            f"dotted; a learner whose e3 stays below {E3_RESOLUTION_MM:g} mm (the oracle) is "
+            f"named, not drawn. Seeds: {seeds}.",
             scenario,
         )
+        n_trials = max(c.size for cs in curves.values() for c in cs)
+        panels = _aligned_panels(summaries, scenario, learners, drifts, n_trials, criterion)
+        if panels:
+            shown = panels[:MAX_ALIGNED_DRIFTS]
+            write(
+                draw_aligned(scenario, curves, shown, window),
+                f"aligned_{name}",
+                f"{scenario}: e3 around each drift",
+                f"e3 against trials since the onset, from {window} trials before it to the "
+                "horizon (ramps shaded): median over seeds of a 5-trial running median per "
+                f"seed, each seed a thin line when there are at most {THIN_LINE_SEEDS}; the "
+                "dashed line is the common threshold L (1 + rho) + delta, vertical lines in a "
+                "learner's colour its median T_rec to it (none: not reached)."
+                + (
+                    f" First {MAX_ALIGNED_DRIFTS} of {len(panels)} drifts shown."
+                    if len(panels) > MAX_ALIGNED_DRIFTS
+                    else ""
+                )
+                + f" Seeds: {seeds}.",
+                scenario,
+            )
         cpu = {who: [metrics.cumulative_cpu(c) for c in cs] for who, cs in cells.items()}
         write(
-            draw_cpu(scenario, cpu, curves, colors),
+            draw_cpu(scenario, cpu, curves),
             f"cpu_{name}",
             f"{scenario}: cumulative learner CPU",
             f"Learner CPU seconds (predict + learn), median and IQR over seeds. Seeds: {seeds}.",
@@ -451,7 +685,7 @@ def build_figures(
         if memory or nodes:
             absent = [who for who in learners if who not in nodes]
             write(
-                draw_nodes_memory(scenario, memory, nodes, drifts, colors),
+                draw_nodes_memory(scenario, memory, nodes, drifts),
                 f"nodes_memory_{name}",
                 f"{scenario}: memory and nodes",
                 "learner stats after each trial, median and IQR over seeds"
@@ -485,16 +719,18 @@ def build_figures(
     with_drifts = [s for s in scenarios if s in drifts_of]
     if with_drifts:
         write(
-            draw_recovery(with_drifts, observations, summaries, drifts_of, learners_of, colors),
+            draw_recovery(with_drifts, observations, summaries, drifts_of, learners_of),
             "recovery",
-            "Recovery time per learner and scenario",
-            "T_rec in trials after each drift's end; small markers are seeds (hollow "
-            "triangles: not recovered, drawn at their lower bound), diamonds the median with "
-            "its bootstrap 95 % CI; n per learner in the legend.",
+            "Recovery time to the common level, per learner and drift",
+            "T_rec (common level) in trials after each drift's end; small markers are seeds "
+            "(hollow triangles: not recovered, drawn at their censoring bound), large markers "
+            "the median with its interval (the range over seeds below 6 seeds); an arrow up "
+            "from the bound marks a median or interval end that was not reached; n per "
+            "learner in the legend.",
             "",
         )
     write(
-        draw_moves(scenarios, moves_of, colors),
+        draw_moves(scenarios, moves_of),
         "moves_to_1mm",
         "Moves to 1 mm",
         "Share of trials reaching 1 mm within k moves, all trials pooled over seeds "

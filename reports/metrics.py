@@ -30,6 +30,27 @@ ends at trial ``tau`` (a step: its trial; a ramp: its end; a cycle switch: the s
 - a ``random_walk`` drift never settles, so it gets no T_rec, only the tracking excess:
   the mean of ``e3 - b`` over ``[onset, end]``.
 
+**Recovery to a common level.** T_rec against a learner's *own* baseline ranks a learner
+that was bad before the drift as recovering at once. So every drift is also scored against
+a level shared by all learners of the scenario and seed: the **common level**
+``L = min(best baseline, 1 mm)``, the best (lowest) baseline ``b`` of the scenario's
+adapting learners (references such as the oracle excluded) or the task's 1 mm precision
+when that is lower. ``T_rec (common)`` is the T_rec definition above with the threshold
+``L (1 + rho) + delta``, the same for every learner. A learner whose e3 is no higher than
+another's on every trial can never get a longer common T_rec (rolling medians keep that
+order), which is why the report's recovery verdicts use it; ties (e.g. both not recovered)
+are broken by the **post-drift e3**, the mean e3 over ``[onset, horizon)``.
+
+**Relapses** after a recovery (own or common threshold): over the windows that start
+after the certifying one (``t > T_rec``, still full windows inside the horizon), the
+*relapse share* is the fraction whose median is above the threshold (a window without any
+move counts as above), and the *relapse peak* the largest excess of a window median over
+the threshold (0 when none exceeds it). Both are undefined when the learner did not
+recover or recovered in the last window.
+
+**Final e3** is the median e3 over the last ``FINAL_TRIALS`` = 100 trials (all trials in a
+shorter run): one definition for the tables, the ranking and the paper comparison.
+
 Defaults: W = 25 trials, rho = 0.25, delta = 0.5 mm.
 
 **Chops** (learners that restart parts of themselves, e.g. the nested network). A chop in
@@ -48,10 +69,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from testbed.records import CellResult, TrialRecord
+from testbed.records import PRECISION, CellResult, TrialRecord
 
 #: Maximum number of moves in a trial: one ballistic move and 20 feedback steps.
 MAX_MOVES = 21
+#: Trials at the end of a run over which the final e3 is taken.
+FINAL_TRIALS = 100
 
 
 @dataclass(frozen=True)
@@ -74,6 +97,51 @@ class RecoveryCriterion:
 
 
 @dataclass(frozen=True)
+class Crossing:
+    """When the rolling median of e3 first reaches a threshold, and relapses after.
+
+    Attributes:
+        trials: T_rec in trials; when censored, the lower bound (first t not evaluated).
+        censored: True when no full window inside the horizon reached the threshold.
+        relapse_share: fraction of the later windows whose median is above the threshold;
+            NaN when censored or when no window follows the certifying one.
+        relapse_peak: largest excess of a later window's median over the threshold,
+            metres (0 when none exceeds it); NaN like ``relapse_share``.
+    """
+
+    trials: int
+    censored: bool
+    relapse_share: float
+    relapse_peak: float
+
+
+def crossing(e3: np.ndarray, *, tau: int, horizon: int, threshold: float, window: int) -> Crossing:
+    """First t >= 0 with median e3 over [tau + t, tau + t + window) <= threshold, within
+    the horizon, and the relapses after it (module docstring)."""
+    medians = forward_rolling_median(e3, tau, horizon, window)
+    # NaN medians compare False: a window without any move never certifies recovery.
+    hits = np.flatnonzero(medians <= threshold)
+    if hits.size == 0:
+        return Crossing(int(medians.size), True, math.nan, math.nan)
+    trials = int(hits[0])
+    later = medians[trials + 1 :]
+    if later.size == 0:
+        return Crossing(trials, False, math.nan, math.nan)
+    above = ~(later <= threshold)
+    finite = later[np.isfinite(later)]
+    peak = max(0.0, float(np.max(finite - threshold))) if finite.size else math.nan
+    return Crossing(trials, False, float(np.mean(above)), peak)
+
+
+def common_level(baselines, precision: float = PRECISION) -> float:
+    """The recovery level shared by every learner of a scenario and seed: the lowest
+    finite baseline, or ``precision`` (metres) when that is lower; NaN without any."""
+    values = np.asarray(list(baselines), dtype=float)
+    finite = values[np.isfinite(values)]
+    return min(float(finite.min()), precision) if finite.size else math.nan
+
+
+@dataclass(frozen=True)
 class Recovery:
     """Recovery of one cell from one drift; errors in metres.
 
@@ -90,6 +158,11 @@ class Recovery:
         peak_excess: max(e3 - b) over the recovery window, metres.
         regret: sum(e3 - b) over the recovery window, metre-trials.
         ramp_mean_excess: mean(e3 - b) over [onset, tau) for a ramp, metres; NaN otherwise.
+        relapse_share, relapse_peak: relapses after the own-baseline recovery.
+        post_drift_e3: mean e3 over [onset, horizon), metres.
+        common: the crossing of the common threshold, None without a common level.
+        common_level: L, metres (NaN without one).
+        common_threshold: L (1 + rho) + delta, metres (NaN without one).
     """
 
     onset: int
@@ -104,11 +177,24 @@ class Recovery:
     peak_excess: float
     regret: float
     ramp_mean_excess: float
+    relapse_share: float = math.nan
+    relapse_peak: float = math.nan
+    post_drift_e3: float = math.nan
+    common: Crossing | None = None
+    common_level: float = math.nan
+    common_threshold: float = math.nan
 
 
 def e3_curve(cell: CellResult) -> np.ndarray:
     """e3 of every trial of a cell, metres; NaN where no move was made."""
     return np.array([trial.e3 for trial in cell.trials], dtype=float)
+
+
+def final_e3(e3: np.ndarray) -> float:
+    """Median e3 over the last FINAL_TRIALS trials (metres), NaN ignored."""
+    last = np.asarray(e3, dtype=float)[-FINAL_TRIALS:]
+    finite = last[np.isfinite(last)]
+    return float(np.median(finite)) if finite.size else math.nan
 
 
 def baseline(e3: np.ndarray, onset: int, window: int) -> float:
@@ -135,6 +221,11 @@ def forward_rolling_median(e3: np.ndarray, start: int, stop: int, window: int) -
     return medians
 
 
+def _finite_mean(values: np.ndarray) -> float:
+    finite = values[np.isfinite(values)]
+    return float(finite.mean()) if finite.size else math.nan
+
+
 def recovery(
     e3: np.ndarray,
     *,
@@ -145,6 +236,7 @@ def recovery(
     cpu_s: np.ndarray | None = None,
     ramp: bool = False,
     criterion: RecoveryCriterion | None = None,
+    level: float | None = None,
 ) -> Recovery | None:
     """Recovery of one cell from one drift, as defined in this module's docstring.
 
@@ -157,6 +249,7 @@ def recovery(
         cpu_s: learner CPU seconds per trial (for T_rec in CPU seconds); zeros if None.
         ramp: also compute the mean excess during [onset, tau).
         criterion: W, rho, delta.
+        level: the common level L (metres) of this drift's scenario and seed, if known.
 
     Returns:
         The recovery, or None when the baseline is undefined (no finite e3 before onset).
@@ -169,21 +262,20 @@ def recovery(
     if not math.isfinite(b):
         return None
     threshold = criterion.threshold(b)
-    medians = forward_rolling_median(e3, tau, horizon, window)
-    # NaN medians compare False: a window without any move never certifies recovery.
-    hits = np.flatnonzero(medians <= threshold)
-    censored = hits.size == 0
-    trials = int(medians.size) if censored else int(hits[0])
-    window_end = horizon if censored else min(horizon, tau + trials + window)
+    own = crossing(e3, tau=tau, horizon=horizon, threshold=threshold, window=window)
+    trials = own.trials
+    window_end = horizon if own.censored else min(horizon, tau + trials + window)
     excess = e3[onset:window_end] - b
     finite_excess = excess[np.isfinite(excess)]
     samples = np.zeros(e3.size) if samples_learned is None else np.asarray(samples_learned)
     cpu = np.zeros(e3.size) if cpu_s is None else np.asarray(cpu_s)
     ramp_mean_excess = math.nan
     if ramp and tau > onset:
-        during = e3[onset:tau] - b
-        during = during[np.isfinite(during)]
-        ramp_mean_excess = float(during.mean()) if during.size else math.nan
+        ramp_mean_excess = _finite_mean(e3[onset:tau] - b)
+    common, common_threshold = None, math.nan
+    if level is not None and math.isfinite(level):
+        common_threshold = criterion.threshold(level)
+        common = crossing(e3, tau=tau, horizon=horizon, threshold=common_threshold, window=window)
     return Recovery(
         onset=onset,
         tau=tau,
@@ -191,12 +283,18 @@ def recovery(
         baseline=b,
         threshold=threshold,
         trials=trials,
-        censored=censored,
+        censored=own.censored,
         samples=float(np.sum(samples[tau : tau + trials])),
         cpu_s=float(np.sum(cpu[tau : tau + trials])),
         peak_excess=float(finite_excess.max()) if finite_excess.size else math.nan,
         regret=float(finite_excess.sum()),
         ramp_mean_excess=ramp_mean_excess,
+        relapse_share=own.relapse_share,
+        relapse_peak=own.relapse_peak,
+        post_drift_e3=_finite_mean(e3[onset:horizon]),
+        common=common,
+        common_level=math.nan if common is None else float(level),
+        common_threshold=common_threshold,
     )
 
 

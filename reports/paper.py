@@ -1,10 +1,16 @@
 """The seed paper's claims set beside the measured values (for the `paper` suite).
 
 Each claim of ``seed/nested-network-paper.txt`` becomes one ``Claim``: what the seed says,
-what this run measured (median over seeds, with the bootstrap 95 % CI where it means
-something), and a plain verdict: "agrees", "disagrees" or "not measured". The tolerances
-that turn a number into a verdict are stated in each claim's ``criterion`` so a reader can
-disagree with them.
+what this run measured (median over seeds with its interval, ``reports.statistics``), and
+a verdict decided from the *interval*, not the median: "agrees" when the whole interval
+lies inside the claim's tolerance, "disagrees" when it lies wholly outside, and
+"inconclusive" when it crosses the tolerance's edge (more seeds would decide it); "not
+measured" when the run lacks what the claim needs. The tolerances are stated in each
+claim's ``criterion`` so a reader can disagree with them.
+
+The seed counts "learning iterations": one trial here. Where a claim is about how much a
+learner needs, the measurement is given both in trials and in samples learned (babbling
+included), since the learners learn several samples per trial.
 
 The comparison uses one scenario: the first one without drifts (the seed's experiments are
 stationary), else the first scenario, using only the trials before its first drift.
@@ -19,20 +25,25 @@ import numpy as np
 
 from reports import metrics
 from reports.load import Results
-from reports.statistics import Summary, paired_comparison, summarize
+from reports.statistics import Summary, summarize
 from reports.tables import CPU_COMPARISON_TRIALS, MM
 from testbed.records import CellResult
 
 #: Suite labels of the seed's four learners.
 NESTED, NESTED_FF, KOHONEN, MLP = "nested", "nested-ff", "kohonen", "mlp"
-#: Trials at the end of the compared range over which "final" e3 and success are taken.
-FINAL_TRIALS = 100
-#: Trials at the start over which "early" e3 is taken (the MLP's fast learning).
+#: Trials at the start over which "early" e3 is taken (speed of learning).
 EARLY_TRIALS = 50
 #: The Kohonen net's level in the seed: "a precision of around 0.5 cm with two steps", mm.
 KOHONEN_LEVEL_MM = 5.0
 #: Default maximum tree depth (DESIGN section 5), when the cell's config does not say.
 DEFAULT_MAX_DEPTH = 6
+
+AGREES, DISAGREES, INCONCLUSIVE, NOT_MEASURED = (
+    "agrees",
+    "disagrees",
+    "inconclusive",
+    "not measured",
+)
 
 
 @dataclass(frozen=True)
@@ -43,7 +54,7 @@ class Claim:
         topic: short name.
         seed: what the seed paper says (quoted or closely paraphrased).
         measured: the measured value(s), as text with numbers and seeds.
-        verdict: "agrees", "disagrees" or "not measured".
+        verdict: "agrees", "disagrees", "inconclusive" or "not measured".
         criterion: how the verdict was decided.
     """
 
@@ -52,6 +63,35 @@ class Claim:
     measured: str
     verdict: str
     criterion: str
+
+
+def within(summary: Summary, low: float, high: float) -> str:
+    """Verdict of "the value lies in [low, high]" from the interval of the median: agrees
+    when the interval lies inside, disagrees when wholly outside, else inconclusive (also
+    with one seed, which has no interval)."""
+    if summary.n == 0 or math.isnan(summary.median):
+        return NOT_MEASURED
+    if math.isnan(summary.ci_low):
+        return INCONCLUSIVE
+    if low <= summary.ci_low and summary.ci_high <= high:
+        return AGREES
+    if summary.ci_high < low or summary.ci_low > high:
+        return DISAGREES
+    return INCONCLUSIVE
+
+
+def below(summary: Summary, level: float) -> str:
+    """Verdict of "the value is below ``level``" from the interval (see ``within``)."""
+    return within(summary, -math.inf, np.nextafter(level, -math.inf))
+
+
+def combine(*verdicts: str) -> str:
+    """All parts must agree; any disagreement disagrees; otherwise inconclusive."""
+    if any(v == NOT_MEASURED for v in verdicts):
+        return NOT_MEASURED
+    if any(v == DISAGREES for v in verdicts):
+        return DISAGREES
+    return AGREES if all(v == AGREES for v in verdicts) else INCONCLUSIVE
 
 
 def _e3_range(cell: CellResult, stop: int) -> np.ndarray:
@@ -69,7 +109,8 @@ def _format(summary: Summary, unit: str = "", digits: int = 3) -> str:
 
     text = f"{number(summary.median)}{unit}"
     if summary.n >= 2 and not math.isnan(summary.ci_low):
-        text += f" [95 % CI {number(summary.ci_low)}, {number(summary.ci_high)}]"
+        kind = "range" if summary.below_confidence else f"{100 * summary.coverage:.0f} % CI"
+        text += f" [{kind} {number(summary.ci_low)}, {number(summary.ci_high)}]"
     return text + f" (n={summary.n})"
 
 
@@ -78,6 +119,13 @@ def _trials_to_level(e3: np.ndarray, level: float, window: int) -> tuple[int, bo
     medians = metrics.forward_rolling_median(e3, 0, e3.size, window)
     hits = np.flatnonzero(medians <= level)
     return (int(hits[0]), False) if hits.size else (int(medians.size), True)
+
+
+def _samples_by(cell: CellResult, trial: int) -> float:
+    """Samples learned before ``trial`` (babbling included)."""
+    if trial <= 0 or not cell.trials:
+        return float(cell.babbling_samples)
+    return float(cell.trials[min(trial, len(cell.trials)) - 1].total_samples)
 
 
 def _configured_max_depth(cell: CellResult) -> int:
@@ -123,10 +171,18 @@ def paper_claims(results: Results, window: int = 25) -> tuple[str, int, list[Cla
         missing = [learner for learner in learners if learner not in by_learner]
         return f"learner(s) {', '.join(missing)} not in the results" if missing else ""
 
+    others = {who: paired(who, NESTED) for who in (KOHONEN, MLP) if who in by_learner}
     claims = [
+        _headline_claim(
+            others,
+            stop,
+            window,
+            absent(NESTED) or ("" if others else "no Kohonen net or MLP in the results"),
+        ),
         _cpu_claim(paired(NESTED_FF, NESTED), stop, absent(NESTED, NESTED_FF)),
         _similar_e3_claim(paired(NESTED_FF, NESTED), stop, absent(NESTED, NESTED_FF)),
         _kohonen_claim(paired(KOHONEN, NESTED), stop, window, absent(NESTED, KOHONEN)),
+        _kohonen_level_claim(paired(KOHONEN, NESTED), stop, absent(KOHONEN)),
         _mlp_claim(paired(MLP, NESTED), stop, absent(NESTED, MLP)),
         _precision_claim(by_learner, stop),
         _depth_claim(by_learner.get(NESTED, {}), absent(NESTED)),
@@ -136,7 +192,81 @@ def paper_claims(results: Results, window: int = 25) -> tuple[str, int, list[Cla
 
 
 def _not_measured(topic: str, seed: str, why: str, criterion: str) -> Claim:
-    return Claim(topic, seed, f"not measured: {why}", "not measured", criterion)
+    return Claim(topic, seed, f"not measured: {why}", NOT_MEASURED, criterion)
+
+
+def _final_e3(cell: CellResult, stop: int) -> float:
+    return MM * metrics.final_e3(_e3_range(cell, stop))
+
+
+def _early_e3(cell: CellResult, stop: int) -> float:
+    e3 = _e3_range(cell, stop)[:EARLY_TRIALS]
+    finite = e3[np.isfinite(e3)]
+    return MM * float(np.median(finite)) if finite.size else math.nan
+
+
+def _ratios(pairs, measure, stop: int) -> Summary:
+    """Summary over seeds of measure(a) / measure(b) for paired cells (a, b)."""
+    return summarize([measure(a, stop) / measure(b, stop) for a, b in pairs])
+
+
+def _headline_claim(others: dict, stop: int, window: int, why: str) -> Claim:
+    topic = "headline: nested network vs the other networks"
+    seed = (
+        "the nested network is superior to the other networks [the Kohonen net and the "
+        "single MLP] and generalises faster: it learns faster, ends more precise and needs "
+        "fewer learning steps"
+    )
+    criterion = (
+        f"per other network, paired ratios other / nested of the early e3 (median of the "
+        f"first {EARLY_TRIALS} trials: speed of learning) and of the final e3 (median of the "
+        f"last {metrics.FINAL_TRIALS}: precision), and the samples learned until the median "
+        f"e3 over {window} trials first reaches 1 mm (economy); each agrees when its "
+        "interval lies above 1 (samples: nested's interval below the other's), disagrees "
+        "when wholly on the other side; the claim agrees only when all parts agree"
+    )
+    if why:
+        return _not_measured(topic, seed, why, criterion)
+    parts, verdicts = [], []
+    for other, pairs in others.items():
+        early = _ratios(pairs, _early_e3, stop)
+        final = _ratios(pairs, _final_e3, stop)
+        samples = {
+            other: _samples_to_level([a for a, _ in pairs], 1e-3, window, stop),
+            NESTED: _samples_to_level([b for _, b in pairs], 1e-3, window, stop),
+        }
+        economy = _interval_order(samples[NESTED], samples[other])
+        verdicts += [within(early, 1.0, math.inf), within(final, 1.0, math.inf), economy]
+        parts.append(
+            f"{other} / nested: early e3 ratio {_format(early, 'x')}, final e3 ratio "
+            f"{_format(final, 'x')}; samples to 1 mm nested {_format(samples[NESTED])} vs "
+            f"{other} {_format(samples[other])}"
+        )
+    return Claim(topic, seed, "; ".join(parts), combine(*verdicts), criterion)
+
+
+def _samples_to_level(cells: list[CellResult], level: float, window: int, stop: int) -> Summary:
+    """Samples learned (babbling included) until the median e3 over ``window`` trials
+    first reaches ``level`` (metres), over seeds; censored when never."""
+    reached = [_trials_to_level(_e3_range(cell, stop), level, window) for cell in cells]
+    return summarize(
+        [_samples_by(cell, trial) for cell, (trial, _) in zip(cells, reached, strict=True)],
+        [censored for _, censored in reached],
+    )
+
+
+def _interval_order(smaller: Summary, larger: Summary) -> str:
+    """Verdict of "smaller < larger" from their intervals: agrees when the intervals are
+    disjoint in that order, disagrees when disjoint the other way, else inconclusive."""
+    if smaller.n == 0 or larger.n == 0:
+        return NOT_MEASURED
+    if math.isnan(smaller.ci_low) or math.isnan(larger.ci_low):
+        return INCONCLUSIVE
+    if smaller.ci_high < larger.ci_low:
+        return AGREES
+    if larger.ci_high < smaller.ci_low:
+        return DISAGREES
+    return INCONCLUSIVE
 
 
 def _cpu_claim(pairs, stop: int, why: str) -> Claim:
@@ -145,7 +275,9 @@ def _cpu_claim(pairs, stop: int, why: str) -> Claim:
         "the linear method is superior [in processor time], being around 60 times as fast "
         "for the first 500 learning iterations (Fig. 4, bottom row)"
     )
-    criterion = "agrees when the median ratio of learner CPU (ff / linear) is within 30x-120x"
+    criterion = (
+        "agrees when the interval of the ratio of learner CPU (ff / linear) is within 30x-120x"
+    )
     if not pairs:
         return _not_measured(topic, seed, why or "no paired seeds", criterion)
     trials = min(CPU_COMPARISON_TRIALS, stop)
@@ -155,22 +287,14 @@ def _cpu_claim(pairs, stop: int, why: str) -> Claim:
         linear_cpu = sum(t.learner_cpu_s for t in linear.trials[:trials])
         ratios.append(ff_cpu / linear_cpu if linear_cpu > 0 else math.nan)
     summary = summarize(ratios)
-    measured = f"ff / linear learner CPU over the first {trials} trials: {_format(summary, 'x')}"
+    samples = summarize([_samples_by(linear, trials) for _, linear in pairs])
+    measured = (
+        f"ff / linear learner CPU over the first {trials} trials ({_format(samples)} samples "
+        f"learned by nested): {_format(summary, 'x')}"
+    )
     if trials < CPU_COMPARISON_TRIALS:
         measured += f"; only {trials} trials were run, not {CPU_COMPARISON_TRIALS}"
-    if math.isnan(summary.median):
-        return Claim(topic, seed, measured, "not measured", criterion)
-    verdict = "agrees" if 30.0 <= summary.median <= 120.0 else "disagrees"
-    if verdict == "disagrees":
-        direction = "faster" if summary.median > 120 else "less of a speed-up"
-        measured += f" - {direction} than the seed's 60x"
-    return Claim(topic, seed, measured, verdict, criterion)
-
-
-def _final_e3(cell: CellResult, stop: int) -> float:
-    e3 = _e3_range(cell, stop)[-FINAL_TRIALS:]
-    finite = e3[np.isfinite(e3)]
-    return MM * float(np.median(finite)) if finite.size else math.nan
+    return Claim(topic, seed, measured, within(summary, 30.0, 120.0), criterion)
 
 
 def _similar_e3_claim(pairs, stop: int, why: str) -> Claim:
@@ -180,23 +304,19 @@ def _similar_e3_claim(pairs, stop: int, why: str) -> Claim:
         "well when compared on the iteration number (Fig. 4, top row)"
     )
     criterion = (
-        f"median e3 over the last {FINAL_TRIALS} compared trials; agrees when the median "
-        "ratio ff / linear is within 2/3-1.5"
+        f"final e3 (median over the last {metrics.FINAL_TRIALS} compared trials); agrees when "
+        "the interval of the paired ratio ff / linear is within 2/3-1.5"
     )
     if not pairs:
         return _not_measured(topic, seed, why or "no paired seeds", criterion)
-    ff = [_final_e3(a, stop) for a, _ in pairs]
-    linear = [_final_e3(b, stop) for _, b in pairs]
-    ratios = summarize(np.array(ff) / np.array(linear))
-    test = paired_comparison(ff, linear)
+    ratios = _ratios(pairs, _final_e3, stop)
+    linear = summarize([_final_e3(b, stop) for _, b in pairs])
+    ff = summarize([_final_e3(a, stop) for a, _ in pairs])
     measured = (
-        f"final e3 linear {_format(summarize(linear), ' mm')}, ff {_format(summarize(ff), ' mm')}"
-        f"; ratio ff / linear {_format(ratios)}"
+        f"final e3 linear {_format(linear, ' mm')}, ff {_format(ff, ' mm')}; ratio ff / "
+        f"linear {_format(ratios, 'x')}"
     )
-    if not math.isnan(test.p_value):
-        measured += f"; Wilcoxon p = {test.p_value:.3g}"
-    verdict = "agrees" if 2 / 3 <= ratios.median <= 1.5 else "disagrees"
-    return Claim(topic, seed, measured, verdict, criterion)
+    return Claim(topic, seed, measured, within(ratios, 2 / 3, 1.5), criterion)
 
 
 def _kohonen_claim(pairs, stop: int, window: int, why: str) -> Claim:
@@ -206,23 +326,46 @@ def _kohonen_claim(pairs, stop: int, window: int, why: str) -> Claim:
         "the target, but needs many learning steps to get this result (Fig. 6)"
     )
     criterion = (
-        f"trials until the median e3 over {window} trials is <= {KOHONEN_LEVEL_MM:g} mm "
-        "(censored: never); agrees when the Kohonen net's median is larger than the nested "
-        "network's"
+        f"trials (and samples) until the median e3 over {window} trials is <= "
+        f"{KOHONEN_LEVEL_MM:g} mm (censored: never); agrees when the Kohonen net's interval "
+        "lies above the nested network's"
     )
     if not pairs:
         return _not_measured(topic, seed, why or "no paired seeds", criterion)
     level = KOHONEN_LEVEL_MM / MM
-    kohonen = [_trials_to_level(_e3_range(k, stop), level, window) for k, _ in pairs]
-    nested = [_trials_to_level(_e3_range(n, stop), level, window) for _, n in pairs]
-    k_summary = summarize([v for v, _ in kohonen], [c for _, c in kohonen])
-    n_summary = summarize([v for v, _ in nested], [c for _, c in nested])
-    final = summarize([_final_e3(k, stop) for k, _ in pairs])
-    measured = (
-        f"trials to {KOHONEN_LEVEL_MM:g} mm: Kohonen {_format(k_summary)}, nested "
-        f"{_format(n_summary)}; Kohonen final e3 {_format(final, ' mm')}"
+    summaries = {}
+    for index, who in ((0, KOHONEN), (1, NESTED)):
+        reached = [
+            (_trials_to_level(_e3_range(p[index], stop), level, window), p[index]) for p in pairs
+        ]
+        censored = [c for (_, c), _ in reached]
+        summaries[who] = (
+            summarize([t for (t, _), _ in reached], censored),
+            summarize([_samples_by(cell, t) for (t, _), cell in reached], censored),
+        )
+    measured = "; ".join(
+        f"{who}: {_format(trials)} trials, {_format(samples)} samples"
+        for who, (trials, samples) in summaries.items()
     )
-    verdict = "agrees" if k_summary.median > n_summary.median else "disagrees"
+    verdict = _interval_order(summaries[NESTED][0], summaries[KOHONEN][0])
+    return Claim(topic, seed, f"to {KOHONEN_LEVEL_MM:g} mm: {measured}", verdict, criterion)
+
+
+def _kohonen_level_claim(pairs, stop: int, why: str) -> Claim:
+    topic = "Kohonen net's level"
+    seed = "the [Kohonen] network reaches a precision of around 0.5 cm with two steps"
+    criterion = (
+        f"final e3 (median of the last {metrics.FINAL_TRIALS} compared trials); agrees when "
+        f"its interval is within {KOHONEN_LEVEL_MM / 2:g}-{2 * KOHONEN_LEVEL_MM:g} mm (a "
+        "factor 2 of the seed's level)"
+    )
+    if not pairs:
+        return _not_measured(topic, seed, why or "no Kohonen cells", criterion)
+    final = summarize([_final_e3(k, stop) for k, _ in pairs])
+    verdict = within(final, KOHONEN_LEVEL_MM / 2, 2 * KOHONEN_LEVEL_MM)
+    measured = f"Kohonen final e3 {_format(final, ' mm')}"
+    if verdict == DISAGREES and final.median < KOHONEN_LEVEL_MM:
+        measured += f": {KOHONEN_LEVEL_MM / final.median:.0f}x better than the seed's level"
     return Claim(topic, seed, measured, verdict, criterion)
 
 
@@ -233,30 +376,18 @@ def _mlp_claim(pairs, stop: int, why: str) -> Claim:
         "accuracy (Fig. 7)"
     )
     criterion = (
-        f"fast: median e3 over the first {EARLY_TRIALS} trials below the nested network's; "
-        f"coarse: median e3 over the last {FINAL_TRIALS} compared trials above it; agrees "
-        "when both hold"
+        f"paired ratios MLP / nested of the early e3 (first {EARLY_TRIALS} trials) and of "
+        f"the final e3 (last {metrics.FINAL_TRIALS}); fast: early interval below 1; coarse: "
+        "final interval above 1; agrees when both hold"
     )
     if not pairs:
         return _not_measured(topic, seed, why or "no paired seeds", criterion)
-
-    def early(cell: CellResult) -> float:
-        e3 = _e3_range(cell, stop)[:EARLY_TRIALS]
-        finite = e3[np.isfinite(e3)]
-        return MM * float(np.median(finite)) if finite.size else math.nan
-
-    early_mlp = summarize([early(m) for m, _ in pairs])
-    early_nested = summarize([early(n) for _, n in pairs])
-    final_mlp = summarize([_final_e3(m, stop) for m, _ in pairs])
-    final_nested = summarize([_final_e3(n, stop) for _, n in pairs])
-    fast = early_mlp.median < early_nested.median
-    coarse = final_mlp.median > final_nested.median
-    measured = (
-        f"early e3 MLP {_format(early_mlp, ' mm')} vs nested {_format(early_nested, ' mm')} "
-        f"({'faster' if fast else 'not faster'}); final e3 MLP {_format(final_mlp, ' mm')} "
-        f"vs nested {_format(final_nested, ' mm')} ({'coarser' if coarse else 'not coarser'})"
+    early = _ratios(pairs, _early_e3, stop)
+    final = _ratios(pairs, _final_e3, stop)
+    measured = f"MLP / nested early e3 {_format(early, 'x')}, final e3 {_format(final, 'x')}"
+    return Claim(
+        topic, seed, measured, combine(below(early, 1.0), within(final, 1.0, math.inf)), criterion
     )
-    return Claim(topic, seed, measured, "agrees" if fast and coarse else "disagrees", criterion)
 
 
 def _precision_claim(by_learner: dict, stop: int) -> Claim:
@@ -266,29 +397,28 @@ def _precision_claim(by_learner: dict, stop: int) -> Claim:
         "of 20 feedback steps is allowed"
     )
     criterion = (
-        f"share of the last {FINAL_TRIALS} compared trials that reached 1 mm within 21 "
-        "moves; agrees when the nested network's median is >= 90 %"
+        f"share of the last {metrics.FINAL_TRIALS} compared trials that reached 1 mm within "
+        "21 moves; agrees when the nested network's interval is at or above 90 %"
     )
     if NESTED not in by_learner:
         return _not_measured(topic, seed, f"learner {NESTED} not in the results", criterion)
-    parts, nested_rate = [], math.nan
+    parts, nested_rate = [], None
     for learner in (NESTED, NESTED_FF, KOHONEN, MLP):
         if learner not in by_learner:
             continue
         rates, moves = [], []
         for cell in by_learner[learner].values():
-            last = metrics.moves_to_precision(cell)[:stop][-FINAL_TRIALS:]
+            last = metrics.moves_to_precision(cell)[:stop][-metrics.FINAL_TRIALS :]
             rates.append(100.0 * metrics.success_rate(last))
             finite = last[np.isfinite(last)]
             moves.append(float(np.median(finite)) if finite.size else math.nan)
         rate = summarize(rates)
         if learner == NESTED:
-            nested_rate = rate.median
+            nested_rate = rate
         parts.append(
             f"{learner}: {_format(rate, ' %')}, median moves {_format(summarize(moves), '')}"
         )
-    verdict = "agrees" if nested_rate >= 90.0 else "disagrees"
-    return Claim(topic, seed, "; ".join(parts), verdict, criterion)
+    return Claim(topic, seed, "; ".join(parts), within(nested_rate, 90.0, 100.0), criterion)
 
 
 def _depth_claim(nested: dict, why: str) -> Claim:
@@ -297,7 +427,7 @@ def _depth_claim(nested: dict, why: str) -> Claim:
         "maximum depth set to six, higher than the maximum depth the tree would reach in a "
         "typical run; this proves to be sufficient"
     )
-    criterion = "agrees when the deepest level holding nodes is below the configured cap"
+    criterion = "agrees when the deepest level holding nodes in any seed is below the cap"
     if not nested:
         return _not_measured(topic, seed, why, criterion)
     cells = list(nested.values())
@@ -311,7 +441,7 @@ def _depth_claim(nested: dict, why: str) -> Claim:
         f"deepest level that held nodes during the run: {_format(summary)}, at most "
         f"{deepest:g}; cap {cap}"
     )
-    return Claim(topic, seed, measured, "agrees" if deepest < cap else "disagrees", criterion)
+    return Claim(topic, seed, measured, AGREES if deepest < cap else DISAGREES, criterion)
 
 
 def _peak(values: np.ndarray) -> float:
@@ -325,10 +455,10 @@ def _nodes_claim(by_learner: dict, why: str) -> Claim:
         "the nested feed-forward method trains a large number (approximately 100) of "
         "feed-forward networks; Fig. 5 plots memory and nodes of both nested methods"
     )
-    criterion = "agrees when the nested-ff network's median final node count is within 50-200"
+    criterion = "agrees when the interval of nested-ff's final node count is within 50-200"
     if NESTED_FF not in by_learner:
         return _not_measured(topic, seed, why, criterion)
-    parts, ff_nodes = [], math.nan
+    parts, ff_nodes = [], None
     for learner in (NESTED, NESTED_FF):
         cells = list(by_learner.get(learner, {}).values())
         if not cells:
@@ -337,12 +467,11 @@ def _nodes_claim(by_learner: dict, why: str) -> Claim:
         peak = summarize([_peak(metrics.stat_series(c, "n_nodes")) for c in cells])
         memory = summarize([metrics.stat_series(c, "memory_bytes")[-1] / 1024.0 for c in cells])
         if learner == NESTED_FF:
-            ff_nodes = nodes.median
+            ff_nodes = nodes
         parts.append(
             f"{learner}: final {_format(nodes, ' nodes')} (peak {_format(peak, '')}), "
             f"{_format(memory, ' KiB')}"
         )
-    if math.isnan(ff_nodes):
+    if ff_nodes is None or math.isnan(ff_nodes.median):
         return _not_measured(topic, seed, "nested-ff reports no n_nodes", criterion)
-    verdict = "agrees" if 50 <= ff_nodes <= 200 else "disagrees"
-    return Claim(topic, seed, "; ".join(parts), verdict, criterion)
+    return Claim(topic, seed, "; ".join(parts), within(ff_nodes, 50.0, 200.0), criterion)

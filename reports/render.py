@@ -34,6 +34,7 @@ class Table:
     headers: tuple[str, ...]
     rows: tuple[tuple[str, ...], ...]
     caption: str = ""
+    collapsed: bool = False  # wide detail tables start folded in HTML
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,10 @@ pre { background: #f6f6f6; padding: .7em; overflow-x: auto; font-size: .82em; }
 .warning { background: #fff4e0; border-left: 4px solid #e0a020; padding: .4em .8em; }
 .verdict-agrees { color: #17692a; font-weight: bold; }
 .verdict-disagrees { color: #a01818; font-weight: bold; }
-nav ul { columns: 2; }
+nav ul { display: flex; flex-wrap: wrap; gap: .2em 1.2em; list-style: none; padding: 0;
+         font-size: .85em; }
+.wide { overflow-x: auto; }
+details > summary { cursor: pointer; color: #245; margin: .6em 0; }
 """
 
 
@@ -114,9 +118,14 @@ def to_html(title: str, blocks: list[Block]) -> str:
                 "<tr>" + "".join(f"<td>{_cell_html(c)}</td>" for c in row) + "</tr>"
                 for row in block.rows
             )
-            parts.append(
-                f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+            table = (
+                f'<div class="wide"><table>{caption}<thead><tr>{head}</tr></thead>'
+                f"<tbody>{body}</tbody></table></div>"
             )
+            if block.collapsed:
+                label = f"full table: {len(block.rows)} rows x {len(block.headers)} columns"
+                table = f"<details><summary>{label}</summary>{table}</details>"
+            parts.append(table)
         elif isinstance(block, FigureBlock):
             figure = block.figure
             data = base64.b64encode(figure.png.read_bytes()).decode("ascii")

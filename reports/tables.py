@@ -55,7 +55,7 @@ METRICS: dict[str, Metric] = {
             "mean e3 from the first drift's onset to the end (whole run without drifts); "
             "the ranking metric",
         ),
-        Metric("final_e3", "mm", "median e3 over the last W trials"),
+        Metric("final_e3", "mm", f"median e3 over the last {metrics.FINAL_TRIALS} trials"),
         Metric("success_rate", "%", "trials reaching 1 mm within 20 feedback steps"),
         Metric("moves_to_1mm", "moves", "median moves to 1 mm over the trials that got there"),
         Metric("failed_trials", "trials", "trials without any move (NaN e3)"),
@@ -73,7 +73,45 @@ METRICS: dict[str, Metric] = {
         Metric(
             "baseline_e3", "mm", "b: median e3 over the W trials before the onset", per_drift=True
         ),
-        Metric("t_rec_trials", "trials", "T_rec in trials", time_to_event=True, per_drift=True),
+        Metric(
+            "common_level",
+            "mm",
+            "L = min(best adapting learner's b, 1 mm), shared by the scenario and seed",
+            per_drift=True,
+        ),
+        Metric(
+            "t_rec_common",
+            "trials",
+            "T_rec against the common level: first window with median e3 <= L (1 + rho) + "
+            "delta; the recovery verdicts use it",
+            time_to_event=True,
+            per_drift=True,
+        ),
+        Metric(
+            "post_drift_e3",
+            "mm",
+            "mean e3 from the onset to the horizon (breaks ties of T_rec (common))",
+            per_drift=True,
+        ),
+        Metric(
+            "relapse_share_common",
+            "%",
+            "after recovering to the common level: windows above its threshold again",
+            per_drift=True,
+        ),
+        Metric(
+            "relapse_peak_common",
+            "mm",
+            "after recovering to the common level: worst window median above its threshold",
+            per_drift=True,
+        ),
+        Metric(
+            "t_rec_trials",
+            "trials",
+            "T_rec against the learner's own baseline, trials",
+            time_to_event=True,
+            per_drift=True,
+        ),
         Metric(
             "t_rec_samples",
             "samples",
@@ -87,6 +125,18 @@ METRICS: dict[str, Metric] = {
         Metric("peak_excess", "mm", "max(e3 - b) over the recovery window", per_drift=True),
         Metric(
             "recovery_regret", "mm trials", "sum(e3 - b) over the recovery window", per_drift=True
+        ),
+        Metric(
+            "relapse_share",
+            "%",
+            "after recovering to the own baseline: windows above its threshold again",
+            per_drift=True,
+        ),
+        Metric(
+            "relapse_peak",
+            "mm",
+            "after recovering to the own baseline: worst window median above its threshold",
+            per_drift=True,
         ),
         Metric("ramp_mean_excess", "mm", "mean(e3 - b) during a ramp", per_drift=True),
         Metric("tracking_excess", "mm", "mean(e3 - b) during a random walk", per_drift=True),
@@ -142,9 +192,16 @@ def _nan_median(values: np.ndarray) -> float:
 
 
 def cell_observations(
-    cell: CellResult, criterion: metrics.RecoveryCriterion | None = None
+    cell: CellResult,
+    criterion: metrics.RecoveryCriterion | None = None,
+    levels: dict[str, float] | None = None,
 ) -> list[Observation]:
-    """Every metric of one cell (see ``METRICS``), undefined ones left out."""
+    """Every metric of one cell (see ``METRICS``), undefined ones left out.
+
+    ``levels`` maps drift names to the common level (metres) of the cell's scenario and
+    seed (``common_levels``); without it the common-level metrics are left out.
+    """
+    levels = levels or {}
     criterion = criterion or metrics.RecoveryCriterion()
     window = criterion.window
     e3 = metrics.e3_curve(cell)
@@ -163,7 +220,7 @@ def cell_observations(
     first_onset = int(drifts[0]["onset"]) if drifts else 0
     after = e3[first_onset:]
     add("mean_e3", MM * float(np.nanmean(after)) if np.isfinite(after).any() else math.nan)
-    add("final_e3", MM * _nan_median(e3[-window:]))
+    add("final_e3", MM * metrics.final_e3(e3))
     moves = metrics.moves_to_precision(cell)
     add("success_rate", 100.0 * metrics.success_rate(moves))
     add("moves_to_1mm", _nan_median(moves))
@@ -203,11 +260,20 @@ def cell_observations(
             cpu_s=cpu,
             ramp=tau > onset,
             criterion=criterion,
+            level=levels.get(name),
         )
         if result is None:
             continue
         add("baseline_e3", MM * result.baseline, name)
+        add("post_drift_e3", MM * result.post_drift_e3, name)
+        if result.common is not None:
+            add("common_level", MM * result.common_level, name)
+            add("t_rec_common", result.common.trials, name, result.common.censored)
+            add("relapse_share_common", 100.0 * result.common.relapse_share, name)
+            add("relapse_peak_common", MM * result.common.relapse_peak, name)
         add("t_rec_trials", result.trials, name, result.censored)
+        add("relapse_share", 100.0 * result.relapse_share, name)
+        add("relapse_peak", MM * result.relapse_peak, name)
         add("t_rec_samples", result.samples, name, result.censored)
         add("t_rec_cpu", result.cpu_s, name, result.censored)
         add("peak_excess", MM * result.peak_excess, name, result.censored)
@@ -219,11 +285,44 @@ def cell_observations(
     return rows
 
 
+def drift_baselines(cell: CellResult, window: int) -> dict[str, float]:
+    """{drift name: b} of one cell (metres; NaN when undefined)."""
+    e3 = metrics.e3_curve(cell)
+    return {
+        name: metrics.baseline(e3, int(drift["onset"]), window)
+        for drift, name in zip(cell.drifts, drift_names(cell.drifts), strict=True)
+    }
+
+
+def common_levels(cells: list[CellResult], window: int) -> dict[tuple[str, int], dict[str, float]]:
+    """{(scenario, seed): {drift name: L}}: per drift, the common level over the
+    scenario's adapting learners (references excluded) of that seed."""
+    baselines: dict[tuple[str, int], dict[str, list[float]]] = defaultdict(
+        lambda: defaultdict(list)
+    )
+    for cell in cells:
+        if is_reference(cell.learner):
+            continue
+        for name, value in drift_baselines(cell, window).items():
+            baselines[(cell.scenario, cell.seed)][name].append(value)
+    return {
+        key: {name: metrics.common_level(values) for name, values in by_drift.items()}
+        for key, by_drift in baselines.items()
+    }
+
+
 def all_observations(
     results: Results, criterion: metrics.RecoveryCriterion | None = None
 ) -> list[Observation]:
-    """``cell_observations`` of every completed cell."""
-    return [row for cell in results.cells for row in cell_observations(cell, criterion)]
+    """``cell_observations`` of every completed cell, with the common levels of its
+    scenario and seed."""
+    criterion = criterion or metrics.RecoveryCriterion()
+    levels = common_levels(results.cells, criterion.window)
+    return [
+        row
+        for cell in results.cells
+        for row in cell_observations(cell, criterion, levels.get((cell.scenario, cell.seed), {}))
+    ]
 
 
 @dataclass(frozen=True)
@@ -258,6 +357,7 @@ def summarize_observations(observations: list[Observation]) -> list[SummaryRow]:
                 summary.q3,
                 summary.ci_low,
                 summary.ci_high,
+                summary.coverage,
             )
         else:
             summary = summarize(values, censored)
@@ -276,13 +376,15 @@ SUMMARY_COLUMNS = (
     "median",
     "q1",
     "q3",
-    "ci95_low",
-    "ci95_high",
+    "ci_low",
+    "ci_high",
+    "ci_coverage",
 )
 
 
 def write_summary_csv(rows: list[SummaryRow], path: Path) -> None:
-    """summary.csv: one row per learner x scenario x (drift) x metric; "inf" = not reached."""
+    """summary.csv: one row per learner x scenario x (drift) x metric; "inf" = not reached;
+    ``ci_coverage`` is the interval's coverage of the median (``reports.statistics``)."""
     with path.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
         writer.writerow(SUMMARY_COLUMNS)
@@ -298,6 +400,7 @@ def write_summary_csv(rows: list[SummaryRow], path: Path) -> None:
                     s.n,
                     s.n_censored,
                     *(_csv_number(v) for v in (s.median, s.q1, s.q3, s.ci_low, s.ci_high)),
+                    _csv_number(s.coverage),
                 ]
             )
 
@@ -391,3 +494,51 @@ def lookup(
         if (row.scenario, row.learner, row.drift, row.metric) == (scenario, learner, drift, metric):
             return row.summary
     return None
+
+
+@dataclass(frozen=True)
+class DriftRank:
+    """One learner's place in the recovery from one drift.
+
+    Attributes:
+        rank: 1 = recovers first to the common level (ties broken by post-drift e3).
+        learner: label.
+        t_rec: summary of T_rec (common), trials.
+        post_drift: summary of the post-drift e3, mm.
+        versus_best: paired tests against the rank-1 learner, on T_rec (common) and on
+            the post-drift e3 (None for the rank-1 learner).
+    """
+
+    rank: int
+    learner: str
+    t_rec: Summary
+    post_drift: Summary
+    versus_best: tuple[PairedComparison, PairedComparison] | None
+
+
+def rank_recovery(
+    observations: list[Observation], summaries: list[SummaryRow], scenario: str, drift: str
+) -> list[DriftRank]:
+    """Adapting learners of a scenario ordered by recovery from one drift: median
+    T_rec (common) first, median post-drift e3 to break ties (lower is better). If a
+    learner's e3 is no higher than another's on every trial of every seed, both keys are
+    no higher, so it never ranks below it."""
+    rows = []
+    for learner in dict.fromkeys(o.learner for o in observations if o.scenario == scenario):
+        t_rec = lookup(summaries, scenario, learner, "t_rec_common", drift)
+        post = lookup(summaries, scenario, learner, "post_drift_e3", drift)
+        if is_reference(learner) or t_rec is None or post is None:
+            continue
+        rows.append((learner, t_rec, post))
+    rows.sort(key=lambda row: (row[1].median, row[2].median))
+    ranked = []
+    for index, (learner, t_rec, post) in enumerate(rows):
+        versus = None
+        if index > 0:
+            best = rows[0][0]
+            versus = (
+                compare(observations, scenario, learner, best, "t_rec_common", drift),
+                compare(observations, scenario, learner, best, "post_drift_e3", drift),
+            )
+        ranked.append(DriftRank(index + 1, learner, t_rec, post, versus))
+    return ranked

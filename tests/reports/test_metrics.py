@@ -252,8 +252,8 @@ def test_scaling_errors_scales_regret(case, exponent):
 def test_adding_an_early_recovered_seed_never_increases_the_median(seeds, data):
     values = [float(v) for v, _ in seeds]
     censored = [c for _, c in seeds]
-    before = summarize(values, censored, n_resamples=50).median
+    before = summarize(values, censored).median
     ceiling = 200 if math.isinf(before) else int(before)
     early = data.draw(st.integers(0, ceiling))
-    after = summarize([*values, float(early)], [*censored, False], n_resamples=50).median
+    after = summarize([*values, float(early)], [*censored, False]).median
     assert after <= before

@@ -82,7 +82,7 @@ def test_summary_has_every_learner_and_scenario_with_censoring(built_report):
         == ("link-wear-step", "nested", "t_rec_trials")
     )
     assert nested["n_censored"] == "0"
-    low, median, high = (float(nested[k]) for k in ("ci95_low", "median", "ci95_high"))
+    low, median, high = (float(nested[k]) for k in ("ci_low", "median", "ci_high"))
     assert low <= median <= high
     # The missing cell shows as one seed fewer.
     mlp = next(
@@ -96,7 +96,7 @@ def test_summary_has_every_learner_and_scenario_with_censoring(built_report):
 def test_ranking_puts_the_adaptive_learner_above_the_frozen_one(built_report):
     html = built_report.read_text()
     section = html[html.index('id="scenario-link-wear-step"') :]
-    section = section[section.index("Ranking by median") :]
+    section = section[section.index("Ranked by the median") :]
     table = section[: section.index("</table>")]
     ranked = re.findall(r"<tr><td>(\d+|ref\.)</td><td>([^<]+)</td>", table)
     order = [learner for rank, learner in ranked if rank != "ref."]

@@ -1,7 +1,8 @@
-"""Statistics over seeds: censoring, bootstrap intervals, paired tests."""
+"""Statistics over seeds: censoring, distribution-free intervals, paired tests."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -9,7 +10,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reports.statistics import paired_comparison, quantile, summarize
+from reports.statistics import (
+    CONFIDENCE,
+    median_interval_order,
+    paired_comparison,
+    quantile,
+    smallest_wilcoxon_p,
+    summarize,
+)
 
 
 def test_summary_of_uncensored_values():
@@ -41,9 +49,9 @@ def test_single_seed_has_no_interval_and_empty_has_nothing():
     assert summarize([]).n == 0
 
 
-def test_bootstrap_is_reproducible_with_its_seed():
+def test_interval_is_deterministic():
     values = np.random.default_rng(3).normal(size=9)
-    assert summarize(values, seed=1) == summarize(values, seed=1)
+    assert summarize(values) == summarize(values)
 
 
 def test_paired_comparison_finds_a_consistent_difference():
@@ -73,8 +81,81 @@ def test_quantile_equals_numpy_without_censoring(values, q):
     assert quantile(np.array(values), q) == pytest.approx(float(np.quantile(values, q)))
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(0, 100, allow_nan=False), min_size=2, max_size=10))
-def test_interval_brackets_the_median_and_lies_within_the_data(values):
-    summary = summarize(values, n_resamples=200)
-    assert min(values) <= summary.ci_low <= summary.median <= summary.ci_high <= max(values)
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.floats(0, 100, allow_nan=False), min_size=2, max_size=30))
+def test_interval_is_a_pair_of_order_statistics_around_the_median(values):
+    summary = summarize(values)
+    ordered = sorted(values)
+    k, coverage = median_interval_order(len(values))
+    assert (summary.ci_low, summary.ci_high) == (ordered[k - 1], ordered[len(values) - k])
+    assert summary.ci_low <= summary.median <= summary.ci_high
+    assert summary.coverage == coverage
+
+
+def test_all_recovered_seeds_never_give_an_infinite_bound():
+    # The percentile bootstrap returned an upper bound one ulp above the largest value,
+    # which was then read as "not recovered" (+inf).
+    summary = summarize([0.0, 20.320478624454662])
+    assert (summary.ci_low, summary.ci_high) == (0.0, 20.320478624454662)
+    assert summarize([0.0, 20.3], [False, True]).ci_high == math.inf
+
+
+def _brute_force_coverage(n: int, k: int) -> float:
+    """P(X_(k) <= median <= X_(n+1-k)) by counting the 2^n above/below patterns."""
+    covered = 0
+    for pattern in itertools.product((0, 1), repeat=n):
+        below = sum(pattern)  # values below the true median
+        covered += k <= below <= n - k
+    return covered / 2**n
+
+
+@pytest.mark.parametrize("n", range(2, 16))
+def test_interval_order_is_the_tightest_that_reaches_the_confidence(n):
+    k, coverage = median_interval_order(n)
+    assert coverage == pytest.approx(_brute_force_coverage(n, k))
+    if k == 1:
+        assert coverage == pytest.approx(1 - 2.0 ** (1 - n))
+    else:
+        assert coverage >= CONFIDENCE
+    if k + 1 <= (n + 1) // 2:
+        assert _brute_force_coverage(n, k + 1) < CONFIDENCE
+    assert summarize(np.arange(float(n))).below_confidence == (coverage < CONFIDENCE)
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 6, 9, 15])
+def test_measured_coverage_matches_the_stated_coverage(n):
+    """Simulated coverage of the true median by the summary's interval over 20000 draws of
+    n seeds, from a normal, a skewed and a tied (discrete) distribution: within 4 standard
+    errors of the stated coverage (at least it for the tied one, whose median is a tie)."""
+    rng = np.random.default_rng(n)
+    draws = 20000
+    k, stated = median_interval_order(n)
+    error = 4 * math.sqrt(stated * (1 - stated) / draws)
+    for sample, median, tied in (
+        (rng.normal(size=(draws, n)), 0.0, False),
+        (rng.exponential(size=(draws, n)), math.log(2), False),
+        (rng.poisson(3.0, size=(draws, n)).astype(float), 3.0, True),
+    ):
+        # summarize() takes order statistics k and n + 1 - k (checked above); vectorised
+        # here so 20000 draws stay cheap.
+        ordered = np.sort(sample, axis=1)
+        measured = np.mean((ordered[:, k - 1] <= median) & (median <= ordered[:, n - k]))
+        assert measured >= stated - error
+        if not tied:
+            assert measured <= stated + error
+    first = summarize(sample[0])
+    assert (first.ci_low, first.ci_high) == (ordered[0, k - 1], ordered[0, n - k])
+
+
+@pytest.mark.parametrize("n", range(2, 10))
+def test_smallest_attainable_p_is_reached_by_a_consistent_difference(n):
+    b = np.arange(float(n))
+    result = paired_comparison(b + 1.0 + 0.01 * b, b)
+    assert result.min_p == smallest_wilcoxon_p(n) == pytest.approx(2.0 ** (1 - n))
+    assert result.p_value == pytest.approx(result.min_p)
+    assert result.can_be_significant == (n >= 6)
+
+
+def test_zero_differences_do_not_count_towards_the_smallest_p():
+    result = paired_comparison([1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [1.0, 2.0, 2.0, 3.0, 4.0, 5.0])
+    assert result.min_p == smallest_wilcoxon_p(4)

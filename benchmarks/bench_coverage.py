@@ -1,0 +1,65 @@
+"""Coverage of the interval of a median over seeds: the report's distribution-free interval
+against the percentile bootstrap it replaced, measured by simulation.
+
+    python benchmarks/bench_coverage.py [--draws 2000]
+
+For each number of seeds n, draws n values from N(0, 1) (and an exponential), ``--draws``
+times, and counts how often each interval contains the true median. The report's interval
+(``reports.statistics.summarize``) states its coverage; the bootstrap claims 95 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import warnings
+
+import numpy as np
+from scipy import stats
+
+from reports.statistics import summarize
+
+SEEDS = (2, 3, 5, 6, 8, 10, 15)
+
+
+def bootstrap_interval(values: np.ndarray, rng: np.random.Generator) -> tuple[float, float]:
+    if np.all(values == values[0]):
+        return float(values[0]), float(values[0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = stats.bootstrap(
+            (values,), np.median, n_resamples=999, method="percentile", vectorized=True, rng=rng
+        )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--draws", type=int, default=2000, help="simulated runs per n")
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    print(f"coverage of the true median, {args.draws} simulated runs per n")
+    print("| seeds | distribution | stated (report) | measured (report) | bootstrap (claims 95 %) |")
+    print("|---|---|---|---|---|")
+    for n in SEEDS:
+        for name, draw, median in (
+            ("normal", lambda: rng.normal(size=n), 0.0),
+            ("exponential", lambda: rng.exponential(size=n), math.log(2)),
+        ):
+            ours = boot = 0
+            stated = math.nan
+            for _ in range(args.draws):
+                values = draw()
+                summary = summarize(values)
+                stated = summary.coverage
+                ours += summary.ci_low <= median <= summary.ci_high
+                low, high = bootstrap_interval(values, rng)
+                boot += low <= median <= high
+            print(
+                f"| {n} | {name} | {100 * stated:.1f} % | {100 * ours / args.draws:.1f} % | "
+                f"{100 * boot / args.draws:.1f} % |"
+            )
+
+
+if __name__ == "__main__":
+    main()
