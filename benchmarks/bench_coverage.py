@@ -39,17 +39,19 @@ def main() -> None:
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     print(f"coverage of the true median, {args.draws} simulated runs per n")
-    print("| seeds | distribution | stated (report) | measured (report) | bootstrap (claims 95 %) |")
+    print(
+        "| seeds | distribution | stated (report) | measured (report) | bootstrap (claims 95 %) |"
+    )
     print("|---|---|---|---|---|")
     for n in SEEDS:
         for name, draw, median in (
-            ("normal", lambda: rng.normal(size=n), 0.0),
-            ("exponential", lambda: rng.exponential(size=n), math.log(2)),
+            ("normal", rng.normal, 0.0),
+            ("exponential", rng.exponential, math.log(2)),
         ):
             ours = boot = 0
             stated = math.nan
             for _ in range(args.draws):
-                values = draw()
+                values = draw(size=n)
                 summary = summarize(values)
                 stated = summary.coverage
                 ours += summary.ci_low <= median <= summary.ci_high

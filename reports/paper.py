@@ -213,17 +213,17 @@ def _ratios(pairs, measure, stop: int) -> Summary:
 def _headline_claim(others: dict, stop: int, window: int, why: str) -> Claim:
     topic = "headline: nested network vs the other networks"
     seed = (
-        "the nested network is superior to the other networks [the Kohonen net and the "
-        "single MLP] and generalises faster: it learns faster, ends more precise and needs "
-        "fewer learning steps"
+        "shown to be superior to other neural networks: superior in its economic use of "
+        "learning samples, i.e. it generalises faster, while also allowing very exact "
+        "representation (the Kohonen net and the single MLP)"
     )
     criterion = (
-        f"per other network, paired ratios other / nested of the early e3 (median of the "
-        f"first {EARLY_TRIALS} trials: speed of learning) and of the final e3 (median of the "
-        f"last {metrics.FINAL_TRIALS}: precision), and the samples learned until the median "
-        f"e3 over {window} trials first reaches 1 mm (economy); each agrees when its "
-        "interval lies above 1 (samples: nested's interval below the other's), disagrees "
-        "when wholly on the other side; the claim agrees only when all parts agree"
+        f"per other network: precision, the paired ratio other / nested of the final e3 "
+        f"(median of the last {metrics.FINAL_TRIALS} trials), agrees when its interval lies "
+        f"above 1; economy, the samples learned (babbling included) until the median e3 over "
+        f"{window} trials first reaches 1 mm, agrees when nested's interval lies below the "
+        "other's; each disagrees when wholly on the other side; the claim agrees only when "
+        f"every part agrees. The early e3 (first {EARLY_TRIALS} trials) is shown, not judged"
     )
     if why:
         return _not_measured(topic, seed, why, criterion)
@@ -235,12 +235,13 @@ def _headline_claim(others: dict, stop: int, window: int, why: str) -> Claim:
             other: _samples_to_level([a for a, _ in pairs], 1e-3, window, stop),
             NESTED: _samples_to_level([b for _, b in pairs], 1e-3, window, stop),
         }
+        precision = within(final, np.nextafter(1.0, math.inf), math.inf)
         economy = _interval_order(samples[NESTED], samples[other])
-        verdicts += [within(early, 1.0, math.inf), within(final, 1.0, math.inf), economy]
+        verdicts += [precision, economy]
         parts.append(
-            f"{other} / nested: early e3 ratio {_format(early, 'x')}, final e3 ratio "
-            f"{_format(final, 'x')}; samples to 1 mm nested {_format(samples[NESTED])} vs "
-            f"{other} {_format(samples[other])}"
+            f"{other} / nested final e3 {_format(final, 'x')} (precision {precision}); "
+            f"samples to 1 mm nested {_format(samples[NESTED])} vs {other} "
+            f"{_format(samples[other])} (economy {economy}); early e3 ratio {_format(early, 'x')}"
         )
     return Claim(topic, seed, "; ".join(parts), combine(*verdicts), criterion)
 
@@ -294,7 +295,11 @@ def _cpu_claim(pairs, stop: int, why: str) -> Claim:
     )
     if trials < CPU_COMPARISON_TRIALS:
         measured += f"; only {trials} trials were run, not {CPU_COMPARISON_TRIALS}"
-    return Claim(topic, seed, measured, within(summary, 30.0, 120.0), criterion)
+    verdict = within(summary, 30.0, 120.0)
+    if verdict == DISAGREES:
+        direction = "more" if summary.median > 120 else "less"
+        measured += f" - {direction} of a speed-up than the seed's 60x"
+    return Claim(topic, seed, measured, verdict, criterion)
 
 
 def _similar_e3_claim(pairs, stop: int, why: str) -> Claim:

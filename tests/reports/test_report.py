@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from reports import build_report, load_results
-from reports.paper import paper_claims
+from reports.paper import combine, paper_claims, within
+from reports.statistics import summarize
 from testbed.cli import main
 from tests.reports.synthetic_results import FAILED, MISSING, write_results
 from tests.reports.synthetic_results import LEARNERS_UNDER_TEST as LEARNERS
@@ -22,6 +23,8 @@ FIGURE_STEMS = [
     *(f"{kind}_{s}" for s in SCENARIOS for kind in ("curves", "cpu", "nodes_memory")),
     "camera_link-wear-step",
     "camera_camera-ramp",
+    "aligned_link-wear-step",
+    "aligned_camera-ramp",
     "recovery",
     "moves_to_1mm",
 ]
@@ -132,9 +135,28 @@ def test_paper_claims_on_a_run_that_matches_the_seed(paper_results):
     scenario, stop, claims = paper_claims(paper_results)
     assert (scenario, stop) == ("stationary", 520)
     verdicts = {claim.topic: claim.verdict for claim in claims}
+    # The synthetic Kohonen net is still learning at 520 trials: its final e3's range
+    # (9.64-10.1 mm) crosses the 10 mm edge of the seed's ~5 mm level.
+    assert verdicts.pop("Kohonen net's level") == "inconclusive"
     assert set(verdicts.values()) == {"agrees"}, verdicts
     cpu = next(c for c in claims if c.topic.startswith("CPU"))
     assert "first 500 trials" in cpu.measured
+
+
+def test_paper_verdicts_come_from_intervals_not_medians():
+    def summary(low, median, high):
+        return summarize([low, median, high])
+
+    # The run's CPU ratio 26.6x [18.2, 37.1] was called "disagrees" against 30x-120x.
+    assert within(summary(18.2, 26.6, 37.1), 30.0, 120.0) == "inconclusive"
+    assert within(summary(18.2, 21.0, 25.0), 30.0, 120.0) == "disagrees"
+    assert within(summary(40.0, 60.0, 90.0), 30.0, 120.0) == "agrees"
+    # nested vs nested-ff e3 ratio [0.9, 2.6] was called "agrees" against 2/3-1.5.
+    assert within(summary(0.9, 1.2, 2.6), 2 / 3, 1.5) == "inconclusive"
+    assert within(summarize([1.0]), 0.0, 2.0) == "inconclusive"  # one seed: no interval
+    assert combine("agrees", "inconclusive") == "inconclusive"
+    assert combine("agrees", "disagrees", "inconclusive") == "disagrees"
+    assert combine("agrees", "agrees") == "agrees"
 
 
 def test_paper_claims_state_a_disagreement_plainly(paper_results):
@@ -160,7 +182,7 @@ def test_paper_claims_without_the_learners_say_not_measured(results_dir):
     _, _, claims = paper_claims(load_results(results_dir))
     verdicts = {claim.topic: claim.verdict for claim in claims}
     assert verdicts["CPU: nested linear vs nested feed-forward"] == "not measured"
-    assert verdicts["1 mm within 20 feedback steps"] in ("agrees", "disagrees")
+    assert verdicts["1 mm within 20 feedback steps"] in ("agrees", "disagrees", "inconclusive")
 
 
 @pytest.mark.slow
