@@ -233,3 +233,17 @@ def test_a_learner_no_worse_on_every_trial_never_ranks_as_recovering_slower(valu
     assert keys["better"] <= keys["worse"]
     if keys["better"] < keys["worse"]:
         assert order == ["better", "worse"]
+
+
+def test_recovery_time_ranks_before_the_post_drift_error():
+    """A learner back under the common threshold sooner ranks first, even if a slower one
+    ends lower and so has the lower post-drift mean."""
+    drifts = [step(100)]
+    quick = [0.6e-3] * 100 + [5e-3] * 10 + [1.0e-3] * 140
+    slow = [0.6e-3] * 100 + [1.5e-3] * 60 + [0.2e-3] * 90
+    cells = [cell("slow", slow, drifts), cell("quick", quick, drifts)]
+    assert (
+        observed(cells, "quick", "post_drift_e3")[0] > observed(cells, "slow", "post_drift_e3")[0]
+    )
+    assert observed(cells, "quick", "t_rec_common")[0] < observed(cells, "slow", "t_rec_common")[0]
+    assert ranking(cells) == ["quick", "slow"]
