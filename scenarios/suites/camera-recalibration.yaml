@@ -5,11 +5,11 @@
 # centre: the goal is defined in the image, so both leave a grasp-error floor that no
 # visual servo can see (about h* x angle: 0.10 m x 0.75 deg = 1.3 mm; 1 px of shift
 # = 0.9 mm). They are kept small here and placed after the recoverable changes.
-# 4 scenarios x 5 learners x 5 seeds = 100 cells of 600 trials.
+# 4 scenarios x 5 learners x 8 seeds = 160 cells of 600 trials.
 name: camera-recalibration
-description: "refocus, mount shift, resolution change, small tilt (100 cells)"
+description: "refocus, mount shift, resolution change, small tilt (160 cells)"
 seed: 2
-seeds: 5
+seeds: 8
 trials: 600
 babbling_samples: 500
 babbling_move: 0.1          # radians

@@ -2,15 +2,16 @@
 # a camera remounted back and forth every 150 trials, an actuator gain that wanders, and
 # some sensor noise from the start. Magnitudes are of the recoverable kinds; the encoder
 # offset is kept at 0.5 deg because it tilts the camera (a small floor, see joint-offset).
-# 2 scenarios x 4 learners x 5 seeds = 40 cells of 800 trials.
+# 2 scenarios x 4 learners x 8 seeds = 64 cells of 800 trials.
 name: compound
-description: "wear ramp + recurring remount + wandering gain + noise, all at once (40 cells)"
+description: "wear ramp + recurring remount + wandering gain + noise, all at once (64 cells)"
 seed: 4
-seeds: 5
+seeds: 8
 trials: 800
 babbling_samples: 500
 babbling_move: 0.1          # radians
-camera: rendered
+camera: fast               # analytic camera: rendering is not what this suite studies, and the
+                           # plant tests hold it to the rendered one (8 seeds fit the time budget)
 learners:
   - nested
   - kohonen

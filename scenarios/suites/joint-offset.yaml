@@ -7,15 +7,16 @@
 # learner's inputs; it and the actuator gain change come first.
 # (A theta1 offset alone is invisible to the learners: they neither see theta1 nor command
 # it absolutely. It is therefore not a scenario here.)
-# 4 scenarios x 5 learners x 5 seeds = 100 cells of 600 trials.
+# 4 scenarios x 5 learners x 8 seeds = 160 cells of 600 trials.
 name: joint-offset
-description: "encoder slips (3 deg opposite, <= 1 deg single) and actuator gain (100 cells)"
+description: "encoder slips (3 deg opposite, <= 1 deg single) and actuator gain (160 cells)"
 seed: 3
-seeds: 5
+seeds: 8
 trials: 600
 babbling_samples: 500
 babbling_move: 0.1          # radians
-camera: rendered
+camera: fast               # analytic camera: rendering is not what this suite studies, and the
+                           # plant tests hold it to the rendered one (8 seeds fit the time budget)
 learners:
   - nested
   - {label: nested-frozen, name: nested, freeze_at_first_drift: true}

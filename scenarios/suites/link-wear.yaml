@@ -1,15 +1,16 @@
 # Link wear: the arm's geometry changes under the learner, abruptly and gradually.
 # Fully recoverable by an adapting learner: the camera still looks straight down, only the
 # map from joint angles to camera position changes.
-# 3 scenarios x 5 learners x 5 seeds = 75 cells of 600 trials.
+# 3 scenarios x 5 learners x 8 seeds = 120 cells of 600 trials.
 name: link-wear
-description: "link lengths +5..8 %: step, slow ramp, and wear-then-repair cycle (75 cells)"
+description: "link lengths +5..8 %: step, slow ramp, and wear-then-repair cycle (120 cells)"
 seed: 1
-seeds: 5
+seeds: 8
 trials: 600
 babbling_samples: 500
 babbling_move: 0.1          # radians
-camera: rendered
+camera: fast               # analytic camera: rendering is not what this suite studies, and the
+                           # plant tests hold it to the rendered one (8 seeds fit the time budget)
 learners:
   - nested
   - {label: nested-frozen, name: nested, freeze_at_first_drift: true}
