@@ -60,7 +60,7 @@ def p_value(comparison: PairedComparison | None) -> str:
     """ "p (n=pairs)", with the smallest attainable p when no outcome could be below 0.05."""
     if comparison is None:
         return "(best)"
-    floor = "" if comparison.can_be_significant else f", min {comparison.min_p:.2g}"
+    floor = "" if comparison.can_be_significant else f", smallest possible {comparison.min_p:.2g}"
     if math.isnan(comparison.p_value):
         return f"- (n={comparison.n_pairs}{floor})"
     return f"{comparison.p_value:.2g} (n={comparison.n_pairs}{floor})"

@@ -100,9 +100,7 @@ def _matrix(
     return Table(
         tuple(headers),
         tuple(rows),
-        "T_rec against the common level (trials after the drift's end; n.r. = median not "
-        "reached): median over seeds with its interval. References (the oracle) are not "
-        "scored.",
+        "T_rec to the common level, trials after the drift's end (n.r. = median not reached).",
     )
 
 
@@ -128,13 +126,13 @@ def drift_sentence(
         return (
             f"{drift}: {best.learner} recovers first to the {level_text}, T_rec "
             f"{with_ci(best.t_rec)} trials; next {second.learner}, {with_ci(second.t_rec)}: "
-            f"{margin_text} (paired p {p_value(t_test)})."
+            f"{margin_text}; paired p {p_value(t_test)}."
         )
     return (
         f"{drift}: no learner's median recovers to the {level_text} before the horizon; "
         f"lowest post-drift e3 {best.learner} {with_ci(best.post_drift, mm=True)} mm, next "
-        f"{second.learner} {with_ci(second.post_drift, mm=True)} mm (paired p "
-        f"{p_value(e3_test)})."
+        f"{second.learner} {with_ci(second.post_drift, mm=True)} mm; paired p "
+        f"{p_value(e3_test)}."
     )
 
 
@@ -147,8 +145,8 @@ def _stationary_sentence(observations, summaries, scenario: str) -> str:
     if len(ranking) > 1:
         second = ranking[1]
         text += (
-            f"; next {second.learner} {with_ci(second.key, mm=True)} mm (paired p "
-            f"{p_value(second.versus_best)})"
+            f"; next {second.learner} {with_ci(second.key, mm=True)} mm; paired p "
+            f"{p_value(second.versus_best)}"
         )
     return text + "."
 
@@ -166,7 +164,8 @@ def summary_section(
             "T_rec against the common level: the first W-trial window after the drift whose "
             "median e3 is at most L (1 + rho) + delta, with L the best adapting learner's "
             "pre-drift e3 (or 1 mm when lower), the same for every learner of a seed; ties are "
-            "broken by the mean e3 after the drift."
+            "broken by the mean e3 after the drift. Tables give the median over seeds and its "
+            "interval; references (the oracle) are not scored."
         ),
     ]
     notes = warnings(results, summaries)
@@ -179,11 +178,11 @@ def summary_section(
         if not drifts:
             blocks.append(Paragraph(_stationary_sentence(observations, summaries, scenario)))
             continue
-        blocks.append(_matrix(summaries, scenario, learners, drifts))
         sentences = [
             drift_sentence(observations, summaries, scenario, name)
             for name, drift in drifts
             if drift.get("kind") != "random_walk"
         ]
         blocks.append(BulletList(tuple(sentences)))
+        blocks.append(_matrix(summaries, scenario, learners, drifts))
     return blocks
