@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plants.parameters import PlantParameters
+from plants.parameters import PlantParameters, principal_point
 
 #: Points on the rim of the disc used by the fast camera; the inscribed polygon's area
 #: is short of the circle's by (2 pi / N)^2 / 6, i.e. 0.04 % at N = 128.
@@ -98,8 +98,9 @@ def project_disc(X_CW: np.ndarray, p_WT: np.ndarray, params: PlantParameters) ->
     if np.any(depth <= 1e-3):
         return NOT_VISIBLE  # part of the disc is behind the camera: not a usable view
     f = params.focal_length
-    u = f * rim_C[0] / depth + params.image_width / 2 - 0.5 + params.principal_point_shift[0]
-    v = f * rim_C[1] / depth + params.image_height / 2 - 0.5 + params.principal_point_shift[1]
+    centre_x, centre_y = principal_point(params)
+    u = f * rim_C[0] / depth + centre_x
+    v = f * rim_C[1] / depth + centre_y
     # In these coordinates (Drake's CameraInfo convention) pixel i covers [i, i + 1] and is
     # "on" when its centre i + 0.5 is inside: the image spans [0, size] and the border
     # pixels' centres sit at 0.5 and size - 0.5 (measured: tests/plants/test_camera.py).
@@ -113,10 +114,46 @@ def project_disc(X_CW: np.ndarray, p_WT: np.ndarray, params: PlantParameters) ->
         if len(polygon) < 3:
             return NOT_VISIBLE
     area, centroid_u, centroid_v = _polygon_area_centroid(polygon)
-    if area <= 0.0:
+    if area <= 0.0 or not covers_a_pixel_centre(polygon, centroid_u, centroid_v):
         return NOT_VISIBLE
     centre_u, centre_v = image_centre(params)
     return Observation(centroid_u - centre_u, centroid_v - centre_v, area, True, clipped)
+
+
+def covers_a_pixel_centre(polygon: np.ndarray, near_u: float, near_v: float) -> bool:
+    """Whether a convex polygon (N x 2, pixel coordinates) contains a pixel centre.
+
+    The rendered camera's rule: a pixel is the target's iff its centre (i + 0.5, j + 0.5)
+    is inside the target, so a disc is visible iff it covers at least one pixel centre.
+    The pixel centre nearest ``(near_u, near_v)`` (the centroid) settles almost every
+    case; a sliver is scanned column by column (the polygon's extent on each pixel-centre
+    column, which is an interval because the polygon is convex).
+    """
+    if _contains(polygon, math.floor(near_u) + 0.5, math.floor(near_v) + 0.5):
+        return True
+    u, v = polygon[:, 0], polygon[:, 1]
+    columns = np.arange(math.ceil(u.min() - 0.5), math.floor(u.max() - 0.5) + 1) + 0.5
+    if columns.size == 0:
+        return False
+    u_next, v_next = np.roll(u, -1), np.roll(v, -1)
+    low, high = np.minimum(u, u_next), np.maximum(u, u_next)
+    crosses = (low[None, :] <= columns[:, None]) & (columns[:, None] <= high[None, :])
+    crosses &= (high > low)[None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fraction = (columns[:, None] - u[None, :]) / (u_next - u)[None, :]
+        v_at = v[None, :] + fraction * (v_next - v)[None, :]
+    v_low = np.where(crosses, v_at, np.inf).min(axis=1)
+    v_high = np.where(crosses, v_at, -np.inf).max(axis=1)
+    # Some pixel-centre row j + 0.5 lies in [v_low, v_high] of some column.
+    return bool(np.any(np.ceil(v_low - 0.5) + 0.5 <= v_high))
+
+
+def _contains(polygon: np.ndarray, point_u: float, point_v: float) -> bool:
+    """Whether a point is inside a convex polygon (either orientation), boundary included."""
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    to_point = np.array([point_u, point_v]) - polygon
+    cross = edges[:, 0] * to_point[:, 1] - edges[:, 1] * to_point[:, 0]
+    return bool(np.all(cross >= 0) or np.all(cross <= 0))
 
 
 def _polygon_area_centroid(polygon: np.ndarray) -> tuple[float, float, float]:

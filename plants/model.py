@@ -38,7 +38,7 @@ from pydrake.multibody.tree import (
 )
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
-from plants.parameters import PlantParameters
+from plants.parameters import PlantParameters, principal_point
 
 RENDERER = "vtk"
 
@@ -191,14 +191,14 @@ def target_geometry_pose() -> RigidTransform:
 
 def color_camera(params: PlantParameters) -> ColorRenderCamera:
     """The wrist camera's intrinsics from the parameters (true principal point)."""
-    width, height = params.image_width, params.image_height
+    centre_x, centre_y = principal_point(params)
     info = CameraInfo(
-        width,
-        height,
+        params.image_width,
+        params.image_height,
         params.focal_length,
         params.focal_length,
-        width / 2 - 0.5 + params.principal_point_shift[0],
-        height / 2 - 0.5 + params.principal_point_shift[1],
+        centre_x,
+        centre_y,
     )
     core = RenderCameraCore(RENDERER, info, ClippingRange(0.005, 5.0), RigidTransform())
     return ColorRenderCamera(core, show_window=False)

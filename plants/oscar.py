@@ -61,6 +61,8 @@ class OscarPlant:
         self._build(params, renders=camera == "rendered" or side_view, side_view=side_view)
         self._params = NOMINAL
         self._q_true = np.zeros(6)
+        #: Whether the last ``move`` was stopped at a joint limit.
+        self.last_move_limited = False
         # On the table: a top face at z = 0 would be coplanar with the table top.
         self._p_WT = np.array([0.5, 0.0, model.TARGET_THICKNESS])
         self.set_parameters(params, force=True)
@@ -103,41 +105,61 @@ class OscarPlant:
     def set_parameters(self, params: PlantParameters, force: bool = False) -> None:
         """Apply ``params`` to the live context; only what changed is touched.
 
+        Atomic: when it raises, the plant is exactly as before (parameters, frames, camera,
+        target). ``validate()`` rejects everything Drake would reject, so Drake raising
+        here is a bug in validation; it is still rolled back and reported as ValueError.
+
         Raises:
             ValueError: naming the invalid field (the plant is left unchanged).
         """
         params.validate()
         old = self._params
-        if (
-            force
-            or params.shoulder_height != old.shoulder_height
-            or (params.upper_arm != old.upper_arm or params.forearm != old.forearm)
-        ):
-            offsets = model.link_offsets(params)
+        try:
+            self._apply(params, old, force)
+        except Exception as error:
+            self._apply(old, params, force=True)
+            raise ValueError(f"Drake rejects these plant parameters: {error}") from error
+
+    def _apply(self, params: PlantParameters, old: PlantParameters, force: bool) -> None:
+        """Build every Drake value first (any of them may raise), then change the context."""
+        links_changed = force or any(
+            getattr(params, name) != getattr(old, name)
+            for name in ("shoulder_height", "upper_arm", "forearm")
+        )
+        mount_changed = force or any(
+            getattr(params, name) != getattr(old, name)
+            for name in ("wrist_to_camera", "camera_mount_rpy", "camera_mount_offset")
+        )
+        camera_changed = force or any(
+            getattr(params, name) != getattr(old, name)
+            for name in ("focal_length", "principal_point_shift", "image_width", "image_height")
+        )
+        target_changed = force or params.target_radius != old.target_radius
+        offsets = model.link_offsets(params) if links_changed else None
+        X_FC = model.camera_mount(params) if mount_changed else self._X_FC
+        cameras = None
+        if self.wrist_camera is not None and camera_changed:
+            cameras = model.color_camera(params), model.depth_camera(params)
+        shape = Cylinder(params.target_radius, model.TARGET_THICKNESS) if target_changed else None
+
+        if offsets is not None:
             self._arm.shoulder_frame.SetPoseInParentFrame(self._context, offsets["shoulder"])
             self._arm.elbow_frame.SetPoseInParentFrame(self._context, offsets["elbow"])
             self._arm.wrist_frame.SetPoseInParentFrame(self._context, offsets["wrist"])
-        camera_fields = ("focal_length", "principal_point_shift", "image_width", "image_height")
-        mount_changed = force or (
-            params.wrist_to_camera != old.wrist_to_camera
-            or params.camera_mount_rpy != old.camera_mount_rpy
-            or params.camera_mount_offset != old.camera_mount_offset
-        )
-        if mount_changed:
-            self._X_FC = model.camera_mount(params)
+        self._X_FC = X_FC
         if self.wrist_camera is not None:
             sensor_context = self.wrist_camera.GetMyMutableContextFromRoot(self._root)
             if mount_changed:
-                self.wrist_camera.SetX_PB(sensor_context, self._X_FC)
-            if force or any(getattr(params, f) != getattr(old, f) for f in camera_fields):
-                self.wrist_camera.SetColorRenderCamera(sensor_context, model.color_camera(params))
-                self.wrist_camera.SetDepthRenderCamera(sensor_context, model.depth_camera(params))
-        if force or params.target_radius != old.target_radius:
+                self.wrist_camera.SetX_PB(sensor_context, X_FC)
+            if cameras is not None:
+                self.wrist_camera.SetColorRenderCamera(sensor_context, cameras[0])
+                self.wrist_camera.SetDepthRenderCamera(sensor_context, cameras[1])
+        if shape is not None:
             self.scene_graph.ChangeShape(
                 self._scene_context,
                 self.plant.get_source_id(),
                 self._target_geometry,
-                Cylinder(params.target_radius, model.TARGET_THICKNESS),
+                shape,
                 model.target_geometry_pose(),
             )
         self._params = params
@@ -172,7 +194,8 @@ class OscarPlant:
         """Execute a commanded move of theta1..theta3 (radians).
 
         The executed move is ``actuator_gain`` x the command; the result is held within the
-        joint limits. Returns the true joint change.
+        joint limits, and ``last_move_limited`` says whether it was (a joint controller knows
+        when it stops at a limit). Returns the true joint change.
         """
         delta = np.asarray(delta, dtype=float)
         if delta.shape != (3,) or not np.all(np.isfinite(delta)):
@@ -180,7 +203,10 @@ class OscarPlant:
         gain = np.asarray(self._params.actuator_gain[:3])
         before = self._q_true[:3].copy()
         limits = model.JOINT_LIMITS[:3]
-        self.set_joint_positions(np.clip(before + gain * delta, limits[:, 0], limits[:, 1]))
+        wanted = before + gain * delta
+        held = np.clip(wanted, limits[:, 0], limits[:, 1])
+        self.last_move_limited = bool(np.any(held != wanted))
+        self.set_joint_positions(held)
         return self._q_true[:3] - before
 
     def place_target(self, p_WT) -> None:

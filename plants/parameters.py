@@ -29,6 +29,18 @@ def focal_length_for(field_of_view: float, size: int) -> float:
     return size / (2.0 * math.tan(field_of_view / 2.0))
 
 
+def principal_point(params: PlantParameters) -> tuple[float, float]:
+    """The true optical centre (cx, cy) in Drake's pixel coordinates, pixels.
+
+    The image centre, ``size / 2 - 0.5`` (Drake's ``CameraInfo`` convention), plus the
+    principal point shift; the camera model, the fast camera and validation all use it.
+    """
+    return (
+        params.image_width / 2 - 0.5 + params.principal_point_shift[0],
+        params.image_height / 2 - 0.5 + params.principal_point_shift[1],
+    )
+
+
 @dataclass(frozen=True)
 class PlantParameters:
     """True plant parameters, applied to a live Drake context without rebuilding.
@@ -107,6 +119,15 @@ class PlantParameters:
                 )
         if any(gain <= 0 for gain in self.actuator_gain):
             raise ValueError(f"PlantParameters.actuator_gain must be > 0, got {self.actuator_gain}")
+        # Drake's CameraInfo requires the principal point strictly inside the image.
+        for axis, size, centre in zip("xy", (self.image_width, self.image_height),
+                                      principal_point(self), strict=True):  # fmt: skip
+            if not 0.0 < centre < size:
+                shift = self.principal_point_shift["xy".index(axis)]
+                raise ValueError(
+                    f"PlantParameters.principal_point_shift {axis} = {shift} px puts the "
+                    f"optical centre at {centre} px, outside the {size} px image (0, {size})"
+                )
         return self
 
     def replace(self, **changes) -> PlantParameters:

@@ -1,7 +1,8 @@
 """Training samples from the robot's own senses: input adjustment.
 
-For two poses i, j of one trial (target visible at both), the move theta_j - theta_i is
-exactly right for a *virtual* target: the point camera j would see centred at the goal
+For two poses i, j of one trial (target visible at both), the command that took the arm
+from i to j (the sum of the moves commanded in between) is exactly right for a *virtual*
+target: the point camera j would see centred at the goal
 area A*. With the camera looking down, yaw change dpsi = theta1_j - theta1_i and the
 pinhole model, that virtual target as seen from camera i is (s = 1 / sqrt(A), a depth in
 units in which the disc size cancels)::
@@ -16,6 +17,12 @@ world vertical by dpsi, which is a turn by -dpsi about their optical axes (they 
 the vertical), so R = R(-dpsi). tests/testbed/test_samples.py checks this against ground
 truth. Under perturbations that tilt the camera the construction is approximate; that is
 realistic, not a bug.
+
+The output is the *command*, not the measured joint change: a robot knows what it
+commanded, and a learner must learn what to command. Under an actuator gain the two differ
+(executed = gain x command), and only the command makes a gain change learnable. A move that
+ran into a joint limit was not executed as commanded, so pairs across one are dropped (the
+poses carry a ``segment`` count of such moves).
 
 Which pairs (i, j) are used is the ``pairs`` choice: "all" (every i < j), "consecutive"
 (j = i + 1) or "to-last" (j = the last visible pose).
@@ -33,19 +40,25 @@ PAIR_CHOICES = ("all", "consecutive", "to-last")
 
 @dataclass(frozen=True)
 class Pose:
-    """What the robot sensed at one pose: encoder readings and the target's image.
+    """What the robot sensed at one pose, and what it had commanded to get there.
 
     Attributes:
         joints: measured theta1..theta3, radians.
         x: centroid, pixels right of the believed optical centre.
         y: centroid, pixels below it.
         area: target area, pixels.
+        commanded: sum of the moves (theta1..theta3) commanded since the trial began,
+            radians, after the task's step clipping; undo moves included.
+        segment: how many commanded moves since the trial began ran into a joint limit
+            (the command between poses of different segments is not what was executed).
     """
 
     joints: np.ndarray
     x: float
     y: float
     area: float
+    commanded: np.ndarray
+    segment: int = 0
 
 
 def adjusted_observation(pose_i: Pose, pose_j: Pose, goal_area: float) -> np.ndarray | None:
@@ -88,17 +101,20 @@ def build_samples(
     half_height: float,
     pairs: str = "all",
 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Samples (u, move) from the visible poses of one trial.
+    """Samples (u, command) from the visible poses of one trial.
 
-    u = (theta2_i, theta3_i, x~_i, y~_i, A~_i) and move = theta_j - theta_i (theta1..3).
-    Pairs whose virtual target is behind the camera or outside the image (beyond
-    ``half_width`` / ``half_height`` pixels from the centre) are discarded.
+    u = (theta2_i, theta3_i, x~_i, y~_i, A~_i) and command = commanded_j - commanded_i
+    (theta1..3). Pairs across a move that hit a joint limit, and pairs whose virtual target
+    is behind the camera or outside the image (beyond ``half_width`` / ``half_height``
+    pixels from the centre) are discarded.
     """
     samples = []
     for i, j in pair_indices(len(poses), pairs):
+        if poses[i].segment != poses[j].segment:
+            continue
         adjusted = adjusted_observation(poses[i], poses[j], goal_area)
         if adjusted is None or abs(adjusted[0]) > half_width or abs(adjusted[1]) > half_height:
             continue
         u = np.concatenate([poses[i].joints[1:3], adjusted])
-        samples.append((u, poses[j].joints - poses[i].joints))
+        samples.append((u, poses[j].commanded - poses[i].commanded))
     return samples

@@ -10,8 +10,12 @@ from the trial's own encoder readings and images (``testbed.samples``), never on
 truth.
 
 Defined behaviours:
-* Target lost from view: the recovery move undoes the previous move (back to where the
-  target was seen); counted in ``lost_steps``. Lost at the start pose: the trial ends.
+* Target lost from view: the recovery move commands the opposite of the previous command
+  (back to where the target was seen, unless a joint limit stopped that move); counted in
+  ``lost_steps``. Lost at the start pose: the trial ends.
+* Samples pair what was sensed with what was *commanded* (``testbed.samples``): every pose
+  carries the sum of the commands sent since the trial began and the number of moves that
+  ran into a joint limit.
 * The learner returns NaN/inf or raises: the move is not executed, the trial ends with
   ``failure`` set, and the run goes on with the next trial.
 """
@@ -86,6 +90,10 @@ def input_box(params: PlantParameters = NOMINAL, config: TaskConfig = TaskConfig
     low = np.array([0.2, 0.9, -params.image_width / 2, -params.image_height / 2, 0.0])
     high = np.array([2.0, 2.7, params.image_width / 2, params.image_height / 2, 4 * goal_area])
     return low, high
+
+
+def _pose(joints, observation: Observation, commanded: np.ndarray, segment: int) -> Pose:
+    return Pose(joints, observation.x, observation.y, observation.area, commanded, segment)
 
 
 def sensed_error(observation: Observation, goal_area: float, focal_length: float) -> float:
@@ -187,13 +195,15 @@ class ReachTask:
         learned = 0
         while learned < self.config.babbling_samples:
             self._new_target_and_start(self._babble)
-            poses = []
+            poses, commanded, segment = [], np.zeros(3), 0
             for _ in range(self.config.babbling_moves + 1):
                 joints, observation = self._sense()
                 if observation.visible and not observation.clipped:
-                    poses.append(Pose(joints, observation.x, observation.y, observation.area))
+                    poses.append(_pose(joints, observation, commanded, segment))
                 move = self._babble.uniform(-1, 1, 3) * self.config.babbling_move
                 self.plant.move(move)
+                commanded = commanded + move
+                segment += self.plant.last_move_limited
             count, _ = self._learn(poses)
             learned += count
         return learned
@@ -216,12 +226,12 @@ class ReachTask:
         errors: list[float] = []
         poses: list[Pose] = []
         lost_steps, failure, sensed_success, cpu = 0, None, False, 0.0
-        last_move = None
+        last_command, commanded, segment = None, np.zeros(3), 0
         for _ in range(1 + self.config.feedback_steps):
             joints, observation = self._sense()
             if observation.visible:
                 if not observation.clipped:
-                    poses.append(Pose(joints, observation.x, observation.y, observation.area))
+                    poses.append(_pose(joints, observation, commanded, segment))
                 if (
                     sensed_error(observation, goal_area, params.focal_length)
                     < self.config.tolerance
@@ -234,13 +244,15 @@ class ReachTask:
                 if failure is not None:
                     break
                 command = np.clip(command, -self.config.max_step, self.config.max_step)
-            elif last_move is not None:
+            elif last_command is not None:
                 lost_steps += 1
-                command = -last_move
+                command = -last_command
             else:
                 lost_steps += 1
                 break  # nothing seen at the start pose and nothing to undo
-            last_move = self.plant.move(command) / np.asarray(params.actuator_gain[:3])
+            self.plant.move(command)
+            last_command, commanded = command, commanded + command
+            segment += self.plant.last_move_limited
             errors.append(self.plant.grasp_error())
             if len(errors) == 1 and after_ballistic is not None:
                 after_ballistic()

@@ -212,3 +212,81 @@ def test_label_image_is_a_copy(rendered_plant):
     first = rendered_plant.label_image()
     first[:] = 0
     assert (rendered_plant.label_image() == rendered_plant.target_label).any()
+
+
+def _sliver_pose(plant, edge: str, overlap_px: float, height: float, along_px: float):
+    """Put the disc across an image edge so that about ``overlap_px`` of it is inside."""
+    target = np.array([0.5, 0.0, TARGET_THICKNESS])
+    plant.set_joint_positions(plant.pose_above(target, height))
+    f = NOMINAL.focal_length
+    radius_px = f * NOMINAL.target_radius / height
+    across = NOMINAL.image_width / 2 + radius_px - overlap_px
+    # Image +x is world -y and image +y is world -x at theta1 = 0 (see test_kinematics).
+    image_offset = {
+        "left": (-across, along_px),
+        "right": (across, along_px),
+        "top": (along_px, -across),
+        "bottom": (along_px, across),
+    }[edge]
+    offset = np.array(image_offset) * height / f
+    plant.place_target(target + np.array([-offset[1], -offset[0], 0.0]))
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    edge=st.sampled_from(["left", "right", "top", "bottom"]),
+    overlap_px=st.floats(-0.3, 1.5),
+    height=st.floats(0.10, 0.30),
+    along_px=st.floats(-40.0, 40.0),
+)
+def test_fast_and_rendered_cameras_agree_on_the_visibility_of_slivers(
+    shared_rendered_plant, shared_fast_plant, edge, overlap_px, height, along_px
+):
+    """Visible iff a pixel centre is covered, for both cameras, on discs barely in view.
+
+    A pixel centre within 0.5 % of the radius of the rim is a tie (the rendered disc is a
+    tessellated cylinder, the fast one a 128-gon): the fast camera's verdict at radius
+    x 0.995 and x 1.005 must agree for the case to count.
+    """
+    rendered_plant, fast_plant = shared_rendered_plant, shared_fast_plant
+    verdicts = []
+    for factor in (0.995, 1.0, 1.005):
+        fast_plant.set_parameters(NOMINAL.replace(target_radius=NOMINAL.target_radius * factor))
+        _sliver_pose(fast_plant, edge, overlap_px, height, along_px)
+        verdicts.append(fast_plant.observe().visible)
+    fast_plant.set_parameters(NOMINAL)
+    if verdicts[0] != verdicts[2]:
+        return  # a tie: some pixel centre sits on the rim
+    rendered_plant.set_parameters(NOMINAL)
+    _sliver_pose(rendered_plant, edge, overlap_px, height, along_px)
+    rendered = rendered_plant.observe()
+    assert rendered.visible == verdicts[1], (rendered, verdicts)
+    if rendered.visible:
+        assert rendered.clipped and fast_plant.observe().clipped
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    centre=st.tuples(st.floats(-3.0, 19.0), st.floats(-3.0, 19.0)),
+    axes=st.tuples(st.floats(0.05, 4.0), st.floats(0.05, 4.0)),
+    angle=st.floats(0.0, math.pi),
+)
+def test_pixel_centre_coverage_equals_a_brute_force_scan(centre, axes, angle):
+    """Small ellipses in a 16 x 16 image: coverage of any pixel centre, against every centre."""
+    from plants.camera import _clip_polygon, _polygon_area_centroid, covers_a_pixel_centre
+
+    t = np.linspace(0.0, 2 * math.pi, 64, endpoint=False)
+    local = np.stack([axes[0] * np.cos(t), axes[1] * np.sin(t)], axis=1)
+    rotation = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    polygon = _clip_polygon(local @ rotation.T + np.array(centre), 0.0, 16.0, 0.0, 16.0)
+    if len(polygon) < 3:
+        return
+    area, centroid_u, centroid_v = _polygon_area_centroid(polygon)
+    if area <= 0.0:
+        return
+    centres = np.stack(np.meshgrid(np.arange(16) + 0.5, np.arange(16) + 0.5), axis=-1)
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    to_centres = centres.reshape(-1, 1, 2) - polygon[None, :, :]
+    cross = edges[None, :, 0] * to_centres[..., 1] - edges[None, :, 1] * to_centres[..., 0]
+    inside = np.all(cross >= 0, axis=1) | np.all(cross <= 0, axis=1)
+    assert covers_a_pixel_centre(polygon, centroid_u, centroid_v) == bool(inside.any())

@@ -65,8 +65,8 @@ def test_adjusted_observation_equals_ground_truth_projection(plants, mode):
         plant.place_target(target)
         q_i, obs_i = _random_visible_pose(plant, rng, target)
         q_j, obs_j = _random_visible_pose(plant, rng, target)
-        pose_i = Pose(plant_measured(plant, q_i), obs_i.x, obs_i.y, obs_i.area)
-        pose_j = Pose(plant_measured(plant, q_j), obs_j.x, obs_j.y, obs_j.area)
+        pose_i = Pose(plant_measured(plant, q_i), obs_i.x, obs_i.y, obs_i.area, q_i)
+        pose_j = Pose(plant_measured(plant, q_j), obs_j.x, obs_j.y, obs_j.area, q_j)
         adjusted = adjusted_observation(pose_i, pose_j, plant.goal_area())
         if adjusted is None or np.max(np.abs(adjusted[:2])) > 64:
             continue  # build_samples discards virtual targets outside the image
@@ -93,8 +93,8 @@ def test_oracle_move_for_the_virtual_target_is_the_sample_output(plants):
         q_i, obs_i = _random_visible_pose(plant, rng, target)
         q_j, obs_j = _random_visible_pose(plant, rng, target)
         poses = [
-            Pose(plant_measured(plant, q_i), obs_i.x, obs_i.y, obs_i.area),
-            Pose(plant_measured(plant, q_j), obs_j.x, obs_j.y, obs_j.area),
+            Pose(plant_measured(plant, q_i), obs_i.x, obs_i.y, obs_i.area, q_i),
+            Pose(plant_measured(plant, q_j), obs_j.x, obs_j.y, obs_j.area, q_j),
         ]
         samples = build_samples(poses, plant.goal_area(), 64, 64)
         if not samples:
@@ -118,6 +118,31 @@ def test_pair_indices_are_ordered_and_in_range(count, pairs):
 
 def test_a_pose_paired_with_itself_gives_a_zero_move_to_its_own_goal_view():
     """Metamorphic: j = i means the virtual target is the centred goal view."""
-    pose = Pose(np.array([0.1, 1.0, 1.5]), 3.0, -2.0, 800.0)
+    pose = Pose(np.array([0.1, 1.0, 1.5]), 3.0, -2.0, 800.0, np.zeros(3))
     adjusted = adjusted_observation(pose, pose, goal_area=1500.0)
     np.testing.assert_allclose(adjusted, [0.0, 0.0, 1500.0], atol=1e-9)
+
+
+def test_the_output_is_the_command_not_the_measured_change():
+    """Under a gain the executed move differs from the command; the sample keeps the command."""
+    joints_i, joints_j = np.array([0.0, 1.0, 1.5]), np.array([0.02, 1.07, 1.43])
+    command = (joints_j - joints_i) / 0.7  # what was commanded at gain 0.7
+    poses = [
+        Pose(joints_i, 3.0, -2.0, 800.0, np.zeros(3)),
+        Pose(joints_j, 1.0, 1.0, 900.0, command),
+    ]
+    ((u, output),) = build_samples(poses, 1500.0, 64, 64)
+    np.testing.assert_array_equal(output, command)
+    np.testing.assert_array_equal(u[:2], joints_i[1:])
+
+
+def test_pairs_across_a_move_stopped_at_a_joint_limit_are_dropped():
+    joints = [np.array([0.0, 1.0, 1.5 + 0.01 * k]) for k in range(3)]
+    poses = [
+        Pose(joints[0], 1.0, 1.0, 800.0, np.zeros(3), segment=0),
+        Pose(joints[1], 2.0, 1.0, 820.0, np.full(3, 0.01), segment=0),
+        Pose(joints[2], 2.0, 2.0, 840.0, np.full(3, 0.05), segment=1),
+    ]
+    samples = build_samples(poses, 1500.0, 64, 64)
+    assert len(samples) == 1  # only (0, 1): both others span the limited move
+    np.testing.assert_array_equal(samples[0][1], np.full(3, 0.01))
