@@ -1,4 +1,4 @@
-"""River adapter: any River regressor as a learner, one model per output.
+"""River adapter: any River regressor as a learner, one model per output or one for all.
 
 River (https://riverml.xyz) is an optional extra (``pip install 'oscar-testbed[river]'``; the
 ``test`` extra installs it too). Without it this module still imports, but the adapter is not
@@ -7,6 +7,10 @@ drift-aware ``HoeffdingAdaptiveTreeRegressor`` (ADWIN in every node swaps in a f
 when a node's error changes), with River's defaults except a shorter grace period. Any other
 River regressor plugs in through :class:`RiverRegressor` and its ``model`` hyperparameter, e.g.
 ``learners.river_adapter:RiverRegressor`` with ``model="river.forest:ARFRegressor"``.
+
+A multi-target regressor (a ``river.base.MultiTargetRegressor`` such as
+``river.tree:ISOUPTreeRegressor``, or a pipeline ending in one) is one model for all outputs:
+it learns ``{k: y_k}`` and predicts a dict, read back in output order.
 
 River models take dicts; the adapter feeds ``{i: z_i}`` with the input normalised by the box,
 ``z = 2 (x - low) / (high - low) - 1``, so linear leaf models see inputs of one scale.
@@ -42,8 +46,18 @@ def _import_model_class(path: str) -> type:
         raise ValueError(f"cannot import River model {path!r}: {error}") from error
 
 
+def _is_multi_target(model) -> bool:
+    """Whether ``model`` (a River class or instance, or a pipeline) predicts dicts of outputs."""
+    if isinstance(model, type):
+        return issubclass(model, river.base.MultiTargetRegressor)
+    steps = getattr(model, "steps", None)  # a river.compose.Pipeline: its last step decides
+    if isinstance(steps, Mapping) and steps:
+        return _is_multi_target(list(steps.values())[-1])
+    return isinstance(model, river.base.MultiTargetRegressor)
+
+
 class RiverRegressor:
-    """Wraps a River regressor; one clone per output dimension.
+    """Wraps a River regressor: one clone per output, or one multi-target model for all.
 
     Args:
         low, high: the input box (any units); inputs are normalised by it internally.
@@ -52,7 +66,8 @@ class RiverRegressor:
             k's model gets a seed derived from this one (``numpy.random.SeedSequence``).
         model: an import path to a River regressor class (``package.module:Class``), or a River
             regressor instance, which is cloned (``clone()``, keeping its own parameters,
-            seed included) once per output.
+            seed included) once per output; a multi-target regressor is used once for all
+            outputs.
         model_params: keyword arguments for the class (a mapping, or None for River's defaults);
             ignored when ``model`` is an instance.
     """
@@ -73,8 +88,11 @@ class RiverRegressor:
         self.n_outputs = int(n_outputs)
         self.seed = seed
         if isinstance(model, str):
-            _import_model_class(model)  # a typo in a suite fails here, before anything runs
-        elif not callable(getattr(model, "clone", None)):
+            # A typo in a suite fails here, before anything runs.
+            self.multi_target = _is_multi_target(_import_model_class(model))
+        elif callable(getattr(model, "clone", None)):
+            self.multi_target = _is_multi_target(model)
+        else:
             raise TypeError(f"model must be an import path or a River estimator, got {model!r}")
         self.model = model
         self.model_params = None if model_params is None else dict(model_params)
@@ -88,13 +106,14 @@ class RiverRegressor:
     def _ensure_state(self) -> None:
         if self._models is not None:
             return
+        n_models = 1 if self.multi_target else self.n_outputs
         if not isinstance(self.model, str):
-            self._models = [self.model.clone() for _ in range(self.n_outputs)]
+            self._models = [self.model.clone() for _ in range(n_models)]
             return
         cls = _import_model_class(self.model)
         params = dict(self.model_params or {})
         takes_seed = "seed" in inspect.signature(cls).parameters and "seed" not in params
-        children = np.random.SeedSequence(self.seed).spawn(self.n_outputs)
+        children = np.random.SeedSequence(self.seed).spawn(n_models)
         models = []
         for child in children:
             seeded = {"seed": int(child.generate_state(1)[0])} if takes_seed else {}
@@ -106,24 +125,31 @@ class RiverRegressor:
         return {i: float(value) for i, value in enumerate(z)}
 
     def predict_one(self, x) -> np.ndarray:
-        """The per-output models' predictions; shape (n_outputs,)."""
+        """The models' predictions in output order; shape (n_outputs,)."""
         features = self._features(x)
         self._ensure_state()
-        # River regressors return None or 0.0 before learning; report 0.0 for both.
-        values = [model.predict_one(features) for model in self._models]
+        if self.multi_target:
+            predicted = self._models[0].predict_one(features) or {}
+            values = [predicted.get(k) for k in range(self.n_outputs)]
+        else:
+            values = [model.predict_one(features) for model in self._models]
+        # River regressors return None, 0.0 or no key before learning; report 0.0 for all.
         return np.array([0.0 if v is None else float(v) for v in values])
 
     def learn_one(self, x, y) -> None:
-        """One ``learn_one`` on each output's model."""
+        """One ``learn_one`` on each output's model (or once, with all outputs)."""
         features = self._features(x)
         target = check_vector(y, self.n_outputs, "y")
         self._ensure_state()
-        for model, value in zip(self._models, target, strict=True):
-            model.learn_one(features, float(value))
+        if self.multi_target:
+            self._models[0].learn_one(features, {k: float(v) for k, v in enumerate(target)})
+        else:
+            for model, value in zip(self._models, target, strict=True):
+                model.learn_one(features, float(value))
         self.n_learned += 1
 
     def stats(self) -> dict[str, float]:
-        """Tree nodes summed over outputs (1 per model for non-trees), memory, samples seen.
+        """Tree nodes summed over models (1 per model for non-trees), memory, samples seen.
 
         River models store no samples (n_samples is 0); ``memory_bytes`` is River's own
         estimate (``_raw_memory_usage``), which walks the model, so it costs about a
