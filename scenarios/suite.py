@@ -86,6 +86,7 @@ class Suite:
         trials: trials per cell, after motor babbling.
         babbling_samples: motor-babbling samples before the first trial.
         babbling_move: largest random move per joint during babbling, radians.
+        max_step: largest commanded change of any joint in one move of a trial, radians.
         camera: "rendered" (Drake RgbdSensor) or "fast" (analytic pinhole projection).
         scenarios: the scenarios.
         learners: the learners.
@@ -101,6 +102,12 @@ class Suite:
     )
     babbling_move: float = param(
         0.1, doc="max babbling move per joint", unit="rad", allowed=Range(0.0, 1.0, low_open=True)
+    )
+    max_step: float = param(
+        0.7,
+        doc="largest commanded move per joint in a trial",
+        unit="rad",
+        allowed=Range(0.0, 3.2, low_open=True),
     )
     camera: str = param("rendered", doc="`rendered` or `fast`")
     scenarios: list[Scenario] = field(default_factory=list)
@@ -491,6 +498,7 @@ def suite_to_dict(suite: Suite) -> dict:
         "trials": suite.trials,
         "babbling_samples": suite.babbling_samples,
         "babbling_move": suite.babbling_move,
+        "max_step": suite.max_step,
         "camera": suite.camera,
         "learners": [_dump_learner(spec) for spec in suite.learners],
         "scenarios": [_dump_scenario(scenario) for scenario in suite.scenarios],

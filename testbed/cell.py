@@ -21,7 +21,7 @@ import numpy as np
 from testbed.records import CellResult, cell_id
 
 #: Bump when the task's behaviour changes, so stored results are recomputed.
-ENGINE_VERSION = "reach-v1"
+ENGINE_VERSION = "reach-v2"  # v2: samples learn the command; max_step a suite key
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class CellSpec:
         trials: trials after babbling.
         babbling_samples: motor-babbling samples.
         babbling_move: largest babbling move per joint, radians.
+        max_step: largest commanded move per joint in a trial, radians.
         camera: "rendered" or "fast".
         scenario: the scenario as plain data (``scenarios.suite_to_dict`` form).
         learner: the learner spec as plain data.
@@ -47,6 +48,7 @@ class CellSpec:
     trials: int
     babbling_samples: int
     babbling_move: float
+    max_step: float
     camera: str
     scenario: dict
     learner: dict
@@ -83,6 +85,7 @@ def cells_of(suite, snapshots: bool = True) -> list[CellSpec]:
             trials=suite.trials,
             babbling_samples=suite.babbling_samples,
             babbling_move=suite.babbling_move,
+            max_step=suite.max_step,
             camera=suite.camera,
             scenario=scenario,
             learner=learner,
@@ -149,7 +152,11 @@ def run_cell(
     task = ReachTask(
         plant,
         learner,
-        TaskConfig(babbling_samples=spec.babbling_samples, babbling_move=spec.babbling_move),
+        TaskConfig(
+            babbling_samples=spec.babbling_samples,
+            babbling_move=spec.babbling_move,
+            max_step=spec.max_step,
+        ),
         seed=int(task_seed.generate_state(1)[0]),
         parameters_for=parameters.__getitem__,
     )

@@ -46,7 +46,9 @@ class TaskConfig:
         feedback_steps: feedback moves allowed after the ballistic one.
         tolerance: sensed goal error that ends a trial, metres (about 0.5 mm, so the
             true error is below the 1 mm precision).
-        max_step: largest commanded change of any joint in one move, radians.
+        max_step: largest commanded change of any joint in one move, radians. 0.7 splits the
+            oracle's ballistic move in 1.7 % of the start poses (0.35 did in 46 %), so e3 is,
+            as in the seed, two feedback steps after one ballistic move.
         pairs: which pose pairs make samples ("all", "consecutive", "to-last").
         max_pairs: at most this many samples per trial (a seeded random subset).
         babbling_samples: samples to learn from random moves before the first trial.
@@ -61,7 +63,7 @@ class TaskConfig:
 
     feedback_steps: int = 20
     tolerance: float = 0.5e-3
-    max_step: float = 0.35
+    max_step: float = 0.7
     pairs: str = "all"
     max_pairs: int = 40
     babbling_samples: int = 500
@@ -77,6 +79,8 @@ class TaskConfig:
             raise ValueError(f"TaskConfig.pairs must be one of {PAIR_CHOICES}, got {self.pairs!r}")
         if self.feedback_steps < 0 or self.max_pairs < 0 or self.babbling_samples < 0:
             raise ValueError("TaskConfig counts must be >= 0")
+        if not (math.isfinite(self.max_step) and self.max_step > 0):
+            raise ValueError(f"TaskConfig.max_step must be a finite angle > 0, got {self.max_step}")
 
 
 def input_box(params: PlantParameters = NOMINAL, config: TaskConfig = TaskConfig()):

@@ -156,6 +156,7 @@ def suites(draw):
         trials=draw(st.integers(MAX_TRIAL, MAX_TRIAL + 50)),
         babbling_samples=draw(st.integers(0, 1000)),
         babbling_move=draw(st.floats(0.01, 1.0)),
+        max_step=draw(st.floats(0.01, 3.2)),
         camera=draw(st.sampled_from(["rendered", "fast"])),
         scenarios=[draw(scenarios(name)) for name in scenario_names],
         learners=learners,

@@ -37,6 +37,8 @@ CASES = [
     ("zero-seeds", "seeds: 2", "seeds: 0", "seeds"),
     ("float-for-int", "babbling_samples: 50", "babbling_samples: 50.5", "babbling_samples"),
     ("bool-for-number", "babbling_move: 0.1", "babbling_move: yes", "babbling_move"),
+    ("zero-step-limit", "camera: fast", "camera: fast\nmax_step: 0", "max_step"),
+    ("step-limit-too-large", "camera: fast", "camera: fast\nmax_step: 7.0", "max_step"),
     ("unknown-camera", "camera: fast", "camera: infrared", "camera"),
     ("duplicate-key", "seed: 0", "seed: 0\nseed: 1", "seed"),
     ("unknown-learner", "name: kohonen", "name: kohonnen", "learners[0].name"),
