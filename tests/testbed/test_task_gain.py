@@ -1,0 +1,73 @@
+"""An actuator-gain change is learnable: adapting learners recover, a frozen copy does not.
+
+The samples pair what the robot sensed with what it *commanded*; under a gain g the
+executed move is g x the command, so a learner that learns commands recovers from a gain
+change, and a frozen copy keeps commanding moves that fall short. Measured with this
+test's set-up (fast camera, gain 0.7 on theta2 and theta3 from trial 100, medians over 50
+trials, before = [50, 100), late = [300, 350)), in millimetres:
+
+    learner  e1 before / late (frozen late)   e3 before / late (frozen late)
+    nested   28.6 / 30.9 (53.5)               1.05 / 0.66 (3.47)
+    mlp       7.1 /  4.6 (46.2)               0.40 / 0.43 (4.38)
+
+With the measured joint change as the output (the old samples) the live learners stayed
+where the frozen ones are (nested e1 56.6 vs frozen 56.5 mm, issue 12).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import learners
+from plants.oscar import OscarPlant
+from plants.parameters import NOMINAL
+from testbed.task import ReachTask, TaskConfig, input_box
+
+ONSET, TRIALS, WINDOW = 100, 350, 50
+WEAK = NOMINAL.replace(actuator_gain=(1.0, 0.7, 0.7, 1.0, 1.0, 1.0))
+
+
+def _medians(name: str, frozen: bool) -> dict[str, tuple[float, float]]:
+    """{"e1": (before, late), "e3": (before, late)} in metres, from the trial records."""
+    low, high = input_box()
+    if frozen:
+        learner = learners.make_learner(
+            "frozen", low=low, high=high, n_outputs=3, seed=1, learner=name
+        )
+    else:
+        learner = learners.make_learner(name, low=low, high=high, n_outputs=3, seed=1)
+    task = ReachTask(
+        OscarPlant(camera="fast"),
+        learner,
+        TaskConfig(babbling_samples=500),
+        seed=2,
+        parameters_for=lambda trial: NOMINAL if trial < ONSET else WEAK,
+    )
+    task.babble()
+    records = []
+    for trial in range(TRIALS):
+        if frozen and trial == ONSET:
+            learner.freeze()
+        records.append(task.run_trial(trial))
+    medians = {}
+    for key, moves in (("e1", 1), ("e3", 3)):
+        errors = np.array([record.error_after(moves) for record in records])
+        medians[key] = (
+            float(np.nanmedian(errors[ONSET - WINDOW : ONSET])),
+            float(np.nanmedian(errors[TRIALS - WINDOW :])),
+        )
+    return medians
+
+
+@pytest.mark.parametrize("name", ["nested", "mlp"])
+def test_adapting_learners_recover_from_a_gain_change_and_the_frozen_copy_does_not(name):
+    live, frozen = _medians(name, frozen=False), _medians(name, frozen=True)
+    for key in ("e1", "e3"):
+        before, late = live[key]
+        frozen_before, frozen_late = frozen[key]
+        assert frozen_before == before  # one plant sequence, one learner until the freeze
+        context = f"{name} {key}: before {before:.5f}, late {late:.5f}, frozen {frozen_late:.5f}"
+        assert frozen_late >= 1.5 * before, context  # the change hurts and stays
+        assert late <= 1.5 * before, context  # the live learner is back
+        assert late <= before + 0.25 * (frozen_late - before), context
