@@ -37,6 +37,19 @@ import numpy as np
 
 PAIR_CHOICES = ("all", "consecutive", "to-last")
 
+#: A rendered disc's pixel count is within this x sqrt(radius in pixels) of its exact area
+#: (measured over 3,000 unclipped poses, 50-5,000 px: at most 3.35).
+AREA_QUANTISATION = 3.5
+
+#: A rendered disc's centroid is within this many pixels (each axis) of the exact one
+#: (measured at most 0.24 px over the same poses).
+CENTROID_QUANTISATION = 0.25
+
+#: Pairs whose virtual target the robot's own senses cannot place this well are dropped:
+#: worst-case centroid error (pixels) and relative area error (``sensing_error``).
+MAX_SAMPLE_ERROR = 1.0
+MAX_SAMPLE_AREA_ERROR = 0.05
+
 
 @dataclass(frozen=True)
 class Pose:
@@ -83,6 +96,35 @@ def adjusted_observation(pose_i: Pose, pose_j: Pose, goal_area: float) -> np.nda
     )
 
 
+def sensing_error(pose_i: Pose, pose_j: Pose, goal_area: float, adjusted: np.ndarray):
+    """Worst-case error of (x~, y~) in pixels and of A~ (relative) from pixel quantisation.
+
+    First order in the per-pose errors: an area off by up to ``AREA_QUANTISATION`` x
+    sqrt(r) pixels (r = the disc's radius in pixels) and a centroid off by up to
+    ``CENTROID_QUANTISATION`` pixels per axis, both propagated through the formulas of the
+    module docstring (the sum of |partial derivative| x bound over the six measurements).
+    """
+    s_i, s_j = 1.0 / math.sqrt(pose_i.area), 1.0 / math.sqrt(pose_j.area)
+    depth = s_i - s_j + 1.0 / math.sqrt(goal_area)
+    # s = A^(-1/2), so |ds| = s |dA| / (2 A).
+    ds_i = s_i * _area_bound(pose_i.area) / (2.0 * pose_i.area)
+    ds_j = s_j * _area_bound(pose_j.area) / (2.0 * pose_j.area)
+    turn = -(pose_j.joints[0] - pose_i.joints[0])
+    cos_turn, sin_turn = math.cos(turn), math.sin(turn)
+    x_j = cos_turn * pose_j.x - sin_turn * pose_j.y
+    y_j = sin_turn * pose_j.x + cos_turn * pose_j.y
+    rotated = abs(cos_turn) + abs(sin_turn)  # a per-axis error of pose j, turned
+    centroid = (s_i + s_j * rotated) * CENTROID_QUANTISATION
+    error_x = ds_i * abs(adjusted[0] - pose_i.x) + ds_j * abs(adjusted[0] - x_j) + centroid
+    error_y = ds_i * abs(adjusted[1] - pose_i.y) + ds_j * abs(adjusted[1] - y_j) + centroid
+    return max(error_x, error_y) / depth, 2.0 * (ds_i + ds_j) / depth
+
+
+def _area_bound(area: float) -> float:
+    """Largest pixel-count error of a rendered disc of ``area`` pixels, pixels."""
+    return AREA_QUANTISATION * math.sqrt(math.sqrt(area / math.pi))
+
+
 def pair_indices(count: int, pairs: str) -> list[tuple[int, int]]:
     """Index pairs (i, j), i < j, among ``count`` visible poses, per the ``pairs`` choice."""
     if pairs == "all":
@@ -104,9 +146,11 @@ def build_samples(
     """Samples (u, command) from the visible poses of one trial.
 
     u = (theta2_i, theta3_i, x~_i, y~_i, A~_i) and command = commanded_j - commanded_i
-    (theta1..3). Pairs across a move that hit a joint limit, and pairs whose virtual target
+    (theta1..3). Pairs across a move that hit a joint limit, pairs whose virtual target
     is behind the camera or outside the image (beyond ``half_width`` / ``half_height``
-    pixels from the centre) are discarded.
+    pixels from the centre), and pairs whose virtual target pixel quantisation could put
+    more than ``MAX_SAMPLE_ERROR`` px or ``MAX_SAMPLE_AREA_ERROR`` off
+    (``sensing_error``) are discarded.
     """
     samples = []
     for i, j in pair_indices(len(poses), pairs):
@@ -114,6 +158,9 @@ def build_samples(
             continue
         adjusted = adjusted_observation(poses[i], poses[j], goal_area)
         if adjusted is None or abs(adjusted[0]) > half_width or abs(adjusted[1]) > half_height:
+            continue
+        pixels, area = sensing_error(poses[i], poses[j], goal_area, adjusted)
+        if pixels > MAX_SAMPLE_ERROR or area > MAX_SAMPLE_AREA_ERROR:
             continue
         u = np.concatenate([poses[i].joints[1:3], adjusted])
         samples.append((u, poses[j].commanded - poses[i].commanded))
