@@ -55,14 +55,15 @@ def main() -> None:
     plant = OscarPlant(camera="rendered")
     task = ReachTask(plant, learner, TaskConfig(), seed=args.seed)
     task.babble()
+    episodes = len(trials)
     for trial in range(args.trials):
         task.run_trial(trial)
     testbed.task.build_samples = original
 
     exact_plant = OscarPlant(camera="fast")
     goal_area, half = plant.goal_area(), plant.params.image_width / 2
-    pixel_errors, area_errors, kept, bounds = [], [], [], []
-    for poses in trials:
+    pixel_errors, area_errors, kept, bounds, babbling = [], [], [], [], []
+    for number, poses in enumerate(trials):
         for i, j in samples.pair_indices(len(poses), "all"):
             if poses[i].segment != poses[j].segment:
                 continue
@@ -77,11 +78,21 @@ def main() -> None:
                 pixels <= samples.MAX_SAMPLE_ERROR and area <= samples.MAX_SAMPLE_AREA_ERROR
             )
             bounds.append((pixels, area))
-    pixel_errors, area_errors, kept = map(np.array, (pixel_errors, area_errors, kept))
+            babbling.append(number < episodes)
+    pixel_errors, area_errors, kept, babbling = map(
+        np.array, (pixel_errors, area_errors, kept, babbling)
+    )
     if args.save:
         np.savez(args.save, pixel_errors=pixel_errors, area_errors=area_errors, bounds=bounds)
-    print(f"{len(kept)} pairs in the image from {len(trials)} babbling episodes and trials")
-    print(f"dropped by the sensing-error bound: {100 * (1 - kept.mean()):.1f} %")
+    print(
+        f"{len(kept)} pairs in the image from {episodes} babbling episodes "
+        f"(for {task.config.babbling_samples} samples) and {args.trials} trials"
+    )
+    print(
+        f"dropped by the sensing-error bound: {100 * (1 - kept.mean()):.1f} % "
+        f"(babbling {100 * (1 - kept[babbling].mean()):.1f} %, "
+        f"trials {100 * (1 - kept[~babbling].mean()):.1f} %)"
+    )
     for name, mask in (("without the bound", np.ones_like(kept)), ("with the bound", kept)):
         print(
             f"{name}: centroid error 99 % {np.percentile(pixel_errors[mask], 99):.2f} px, "

@@ -38,17 +38,20 @@ import numpy as np
 PAIR_CHOICES = ("all", "consecutive", "to-last")
 
 #: A rendered disc's pixel count is within this x sqrt(radius in pixels) of its exact area
-#: (measured over 3,000 unclipped poses, 50-5,000 px: at most 3.35).
+#: (at most 3.35 over 3,000 unclipped poses of 50-5,000 px: benchmarks/measure_camera.py).
 AREA_QUANTISATION = 3.5
 
 #: A rendered disc's centroid is within this many pixels (each axis) of the exact one
-#: (measured at most 0.24 px over the same poses).
+#: (at most 0.24 px over the same poses).
 CENTROID_QUANTISATION = 0.25
 
 #: Pairs whose virtual target the robot's own senses cannot place this well are dropped:
-#: worst-case centroid error (pixels) and relative area error (``sensing_error``).
-MAX_SAMPLE_ERROR = 1.0
-MAX_SAMPLE_AREA_ERROR = 0.05
+#: worst-case centroid error (pixels) and relative area error (``sensing_error``). The
+#: bound is about 3x the errors seen (benchmarks/bench_samples.py, rendered camera: the
+#: pairs kept are within 0.52 px and 5.0 % of the exact virtual target; without the bound
+#: 154 px and 117 %). Mostly babbling pairs go: small moves far from the target.
+MAX_SAMPLE_ERROR = 2.0
+MAX_SAMPLE_AREA_ERROR = 0.1
 
 
 @dataclass(frozen=True)
