@@ -146,3 +146,35 @@ def test_pairs_across_a_move_stopped_at_a_joint_limit_are_dropped():
     samples = build_samples(poses, 1500.0, 64, 64)
     assert len(samples) == 1  # only (0, 1): both others span the limited move
     np.testing.assert_array_equal(samples[0][1], np.full(3, 0.01))
+
+
+def test_rendered_samples_that_pass_the_noise_bound_are_within_it(plants):
+    """Far poses and small moves (babbling's pairs): the bound keeps only samples it vouches for."""
+    from testbed.samples import MAX_SAMPLE_AREA_ERROR, MAX_SAMPLE_ERROR
+
+    plant = plants["rendered"]
+    rng = np.random.default_rng(11)
+    kept = dropped = 0
+    for _ in range(150):
+        target = np.array([rng.uniform(0.4, 0.6), rng.uniform(-0.2, 0.2), TARGET_THICKNESS])
+        plant.place_target(target)
+        height = rng.uniform(0.12, 0.35)
+        q_i = plant.pose_above(target + np.array([*rng.uniform(-0.03, 0.03, 2), 0.0]), height)
+        q_j = q_i + rng.uniform(-0.05, 0.05, 3)
+        observations = []
+        for q in (q_i, q_j):
+            plant.set_joint_positions(q)
+            observations.append(plant.observe())
+        if not all(o.visible and not o.clipped for o in observations):
+            continue
+        poses = [Pose(q, o.x, o.y, o.area, q) for q, o in zip((q_i, q_j), observations)]
+        samples = build_samples(poses, plant.goal_area(), 64, 64)
+        if not samples:
+            dropped += 1
+            continue
+        ((u, _),) = samples
+        x_true, y_true, area_true = _project(plant, q_i, _ground_truth_virtual(plant, q_j))
+        assert abs(u[2] - x_true) <= MAX_SAMPLE_ERROR and abs(u[3] - y_true) <= MAX_SAMPLE_ERROR
+        assert abs(u[4] / area_true - 1.0) <= MAX_SAMPLE_AREA_ERROR
+        kept += 1
+    assert kept >= 20 and dropped >= 20  # both sides of the bound were exercised
