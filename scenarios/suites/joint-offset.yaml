@@ -1,10 +1,13 @@
 # Joint offsets: encoders slip, so measured = true + offset.
 # The wrist follows the *measured* theta2 + theta3, so an offset on either tilts the camera
 # by the sum of the two offsets, which leaves a grasp-error floor no visual servo can see
-# (the goal is defined in the image): about h* x tilt, 0.10 m x 1 deg = 1.7 mm. Single
+# (the goal is defined in the image): 1.8 mm per degree (h* x tilt plus the perspective of the
+# 2 cm disc; benchmarks/measure_floors.py). Single
 # offsets are therefore kept at 0.5-1 deg. Opposite offsets on theta2 and theta3 cancel in
 # the wrist, so `counter-slip` is a large (3 deg) yet fully recoverable change of the
-# learner's inputs; it and the actuator gain change come first.
+# learner's inputs; it and the actuator gain change come first. The gain change is learnable
+# too: samples pair what was sensed with what was commanded, so an adapting learner learns the
+# larger commands a weaker joint needs, while the frozen copy keeps falling short.
 # (A theta1 offset alone is invisible to the learners: they neither see theta1 nor command
 # it absolutely. It is therefore not a scenario here.)
 # 4 scenarios x 5 learners x 8 seeds = 160 cells of 600 trials.
@@ -31,7 +34,7 @@ scenarios:
         schedule: {kind: step, at: 200}
         label: counter-offset
   - name: actuator-weakens
-    description: "shoulder and elbow execute 85 % of each command from trial 200"
+    description: "shoulder and elbow execute 85 % of each command from trial 200 (learnable)"
     perturbations:
       - perturbation: {kind: actuator_gain, theta2: 0.85, theta3: 0.85}
         schedule: {kind: step, at: 200}

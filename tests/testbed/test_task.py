@@ -26,13 +26,25 @@ def _learner(name: str, seed: int = 0, **hyperparameters):
 
 
 @pytest.mark.parametrize("camera", ["fast", "rendered"])
-def test_oracle_reaches_one_millimetre_in_at_most_four_moves(camera):
+def test_oracle_reaches_one_millimetre_in_one_move_unless_the_step_limit_splits_it(camera):
     plant = OscarPlant(camera=camera)
     task = ReachTask(plant, Oracle(plant), TaskConfig(babbling_samples=0), seed=11)
     records = [task.run_trial(trial) for trial in range(50)]
     moves = [record.moves_to_precision or math.inf for record in records]
-    assert np.median(moves) <= 4
+    assert np.median(moves) == 1 and max(moves) <= 2
+    assert sum(move == 1 for move in moves) >= 45  # split in 1.7 % of start poses
     assert all(record.failure is None for record in records)
+
+
+def test_the_step_limit_is_a_setting_that_clips_every_commanded_move():
+    plant = OscarPlant(camera="fast")
+    task = ReachTask(plant, Oracle(plant), TaskConfig(babbling_samples=0, max_step=0.05), seed=11)
+    records = [task.run_trial(trial) for trial in range(5)]
+    assert all(
+        record.moves_to_precision is None or record.moves_to_precision > 1 for record in records
+    )
+    with pytest.raises(ValueError, match="max_step"):
+        TaskConfig(max_step=0.0)
 
 
 def _run(seed: int, trials: int = 12, name: str = "kohonen"):

@@ -24,12 +24,13 @@ from plants.oscar import OscarPlant
 from plants.parameters import NOMINAL
 from testbed.task import ReachTask, TaskConfig, input_box
 
-ONSET, TRIALS, WINDOW = 100, 350, 50
+ONSET, WINDOW = 100, 50
 WEAK = NOMINAL.replace(actuator_gain=(1.0, 0.7, 0.7, 1.0, 1.0, 1.0))
 
 
-def _medians(name: str, frozen: bool) -> dict[str, tuple[float, float]]:
-    """{"e1": (before, late), "e3": (before, late)} in metres, from the trial records."""
+def _medians(name: str, frozen: bool, trials: int) -> dict[str, tuple[float, float]]:
+    """{"e1": (before, late), "e3": (before, late)} in metres, from the trial records:
+    medians over the ``WINDOW`` trials before the change and the last ``WINDOW``."""
     low, high = input_box()
     if frozen:
         learner = learners.make_learner(
@@ -46,7 +47,7 @@ def _medians(name: str, frozen: bool) -> dict[str, tuple[float, float]]:
     )
     task.babble()
     records = []
-    for trial in range(TRIALS):
+    for trial in range(trials):
         if frozen and trial == ONSET:
             learner.freeze()
         records.append(task.run_trial(trial))
@@ -55,19 +56,34 @@ def _medians(name: str, frozen: bool) -> dict[str, tuple[float, float]]:
         errors = np.array([record.error_after(moves) for record in records])
         medians[key] = (
             float(np.nanmedian(errors[ONSET - WINDOW : ONSET])),
-            float(np.nanmedian(errors[TRIALS - WINDOW :])),
+            float(np.nanmedian(errors[trials - WINDOW :])),
         )
     return medians
 
 
-@pytest.mark.parametrize("name", ["nested", "mlp"])
-def test_adapting_learners_recover_from_a_gain_change_and_the_frozen_copy_does_not(name):
-    live, frozen = _medians(name, frozen=False), _medians(name, frozen=True)
+def _check(name: str, trials: int, closes: float, back: float) -> None:
+    """The change hurts the frozen copy and stays; the live learner closes ``closes`` of
+    the frozen copy's excess and is within ``back`` x its error before the change."""
+    live, frozen = _medians(name, False, trials), _medians(name, True, trials)
     for key in ("e1", "e3"):
         before, late = live[key]
         frozen_before, frozen_late = frozen[key]
         assert frozen_before == before  # one plant sequence, one learner until the freeze
         context = f"{name} {key}: before {before:.5f}, late {late:.5f}, frozen {frozen_late:.5f}"
-        assert frozen_late >= 1.5 * before, context  # the change hurts and stays
-        assert late <= 1.5 * before, context  # the live learner is back
-        assert late <= before + 0.25 * (frozen_late - before), context
+        assert frozen_late >= 1.5 * before, context
+        assert late <= before + (1.0 - closes) * (frozen_late - before), context
+        assert late <= back * before, context
+
+
+@pytest.mark.parametrize("name", ["nested", "mlp"])
+def test_adapting_learners_recover_from_a_gain_change_and_the_frozen_copy_does_not(name):
+    """250 trials after the change: the MLP is back; the nested network is on its way."""
+    if name == "mlp":
+        _check("mlp", trials=350, closes=0.75, back=1.5)
+    else:
+        _check("nested", trials=350, closes=0.5, back=2.0)
+
+
+@pytest.mark.slow
+def test_the_nested_network_is_back_500_trials_after_a_gain_change():
+    _check("nested", trials=600, closes=0.9, back=1.25)
