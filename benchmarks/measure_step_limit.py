@@ -5,6 +5,7 @@ oracle ballistic move exceeds each candidate limit on some joint, then runs the 
 trials with the default limit and prints how many moves it needs to reach 1 mm.
 
     .venv/bin/python benchmarks/measure_step_limit.py [--starts 2000] [--trials 500]
+        [--max-step 0.7]
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--starts", type=int, default=2000, help="start poses to sample")
     parser.add_argument("--trials", type=int, default=500, help="oracle trials per camera")
+    parser.add_argument(
+        "--max-step", type=float, default=TaskConfig.max_step, help="step limit, radians"
+    )
     args = parser.parse_args()
 
     plant = OscarPlant(camera="fast")
@@ -43,7 +47,8 @@ def main() -> None:
 
     for camera in ("fast", "rendered"):
         plant = OscarPlant(camera=camera)
-        task = ReachTask(plant, Oracle(plant), TaskConfig(babbling_samples=0), seed=1)
+        config = TaskConfig(babbling_samples=0, max_step=args.max_step)
+        task = ReachTask(plant, Oracle(plant), config, seed=1)
         moves = [task.run_trial(trial).moves_to_precision for trial in range(args.trials)]
         counts = Counter(moves)
         reached = [m for m in moves if m is not None]
