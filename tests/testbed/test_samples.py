@@ -167,7 +167,9 @@ def test_rendered_samples_that_pass_the_noise_bound_are_within_it(plants):
             observations.append(plant.observe())
         if not all(o.visible and not o.clipped for o in observations):
             continue
-        poses = [Pose(q, o.x, o.y, o.area, q) for q, o in zip((q_i, q_j), observations)]
+        poses = [
+            Pose(q, o.x, o.y, o.area, q) for q, o in zip((q_i, q_j), observations, strict=True)
+        ]
         samples = build_samples(poses, plant.goal_area(), 64, 64)
         if not samples:
             dropped += 1
