@@ -40,12 +40,177 @@ from __future__ import annotations
 
 from math import log
 
+import numpy as np
+from numba.extending import register_jitable
+
 # Keeps log(0) finite when a perfect fit stays perfect (then g is constant: no change).
 _TINY = 1e-300
 # The error floor inside the log, as a fraction of the running mean error.
 _FLOOR = 1e-6
 # Estimated size of one detector's state (a list of six Python floats), bytes.
 _DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
+
+
+# -- the nested network's detector: runs of evidence ------------------------------------
+
+#: Columns of a ``RunDetectorBank`` row.
+RUNS, REFERENCE, CUMSUM, MINIMUM, ONSET, MEAN_ERROR = 0, 1, 2, 3, 4, 5
+RUN_SUM, RUN_COUNT, RUN_LAST, ALARM_TIME, ALARM_INDEX, ALARM_ONSET = 6, 7, 8, 9, 10, 11
+ROW = 12
+#: "No alarm yet" in ``ALARM_TIME``: far enough in the past for any window.
+NEVER = -1e18
+
+
+@register_jitable
+def reset_row(row, time: float) -> None:
+    """Restart a detector row as if created at sample ``time`` (plain Python: numba
+    compiles this same function for the compiled core)."""
+    for column in range(ROW):
+        row[column] = 0.0
+    row[ONSET] = time
+    row[RUN_LAST] = NEVER
+    row[ALARM_TIME] = NEVER
+    row[ALARM_INDEX] = -1.0
+
+
+@register_jitable
+def run_update(row, value, time, gap, run_length, delta, threshold, clip, memory, warmup):
+    """Feed one error ``value`` (>= 0) of the node's map, learned at sample ``time``, to the
+    detector ``row``; return 1 when the run it closes raises an alarm, else 0.
+
+    A *run* is the node's evidence samples each at most ``gap`` samples after the previous
+    one, at most ``run_length`` of them: one burst, one trial. The run's mean log-error
+    excess over the reference is one Page-Hinkley step (see ``RunDetectorBank``). Plain
+    Python on a float row so that numba compiles the very same code.
+    """
+    mean = row[MEAN_ERROR]
+    value_log = log(value + _FLOOR * mean + _TINY)
+    row[MEAN_ERROR] = mean + (value - mean) / min(row[RUNS] + row[RUN_COUNT] + 1.0, memory)
+    alarm = 0
+    if row[RUN_COUNT] > 0.0 and time - row[RUN_LAST] > gap:
+        alarm = _close_run(row, delta, threshold, clip, memory, warmup)
+    row[RUN_SUM] += value_log - row[REFERENCE]
+    row[RUN_COUNT] += 1.0
+    row[RUN_LAST] = time
+    if row[RUN_COUNT] >= run_length and alarm == 0:
+        alarm = _close_run(row, delta, threshold, clip, memory, warmup)
+    return alarm
+
+
+@register_jitable
+def _close_run(row, delta, threshold, clip, memory, warmup):
+    excess = row[RUN_SUM] / row[RUN_COUNT]
+    runs = row[RUNS]
+    alarm = 0
+    if runs >= warmup:
+        cumsum = row[CUMSUM] + min(excess, clip) - delta
+        row[CUMSUM] = cumsum
+        # '<=' so the onset estimate is the end of the latest run at the minimum.
+        if cumsum <= row[MINIMUM]:
+            row[MINIMUM] = cumsum
+            row[ONSET] = row[RUN_LAST]
+        elif cumsum - row[MINIMUM] > threshold:
+            alarm = 1
+    runs += 1.0
+    if runs > 1.0:
+        excess = min(max(excess, -clip), clip)
+    row[REFERENCE] += excess / min(runs, memory)
+    row[RUNS] = runs
+    row[RUN_SUM] = 0.0
+    row[RUN_COUNT] = 0.0
+    return alarm
+
+
+class RunDetectorBank:
+    """The nested network's change detectors, one row per tree node (a float array).
+
+    Designed for correlated streams: the reach task gives bursts of up to 40 samples from
+    one pose sequence, and its inputs wander (covariate shift) while the function stays.
+    Three rules keep such streams from looking like change:
+
+    1. *Only the deepest node on a sample's path is tested* (the map that predicts there),
+       and only when the sample's subspace of that node already holds at least
+       ``min_samples`` stored samples (``NestedTree`` checks this): the map has been
+       trained there, so a large error is not extrapolation into new territory. Coarse
+       nodes' errors depend on where in their box the samples fall, not only on change.
+    2. *A run, not a sample, is one observation* (``run_update``): the mean log error
+       excess of a burst of consecutive evidence samples (each at most ``gap`` samples
+       after the previous, at most ``run_length``). Forty samples erring alike are one
+       piece of evidence, not forty. The reference is the running mean over runs (memory
+       ``memory`` runs), so one long burst at a hard spot hardly moves it either.
+    3. *Persistence*: Page-Hinkley on the runs, ``m = sum(min(excess, clip) - delta)``,
+       alarm when ``m - min(m) > threshold`` (nats: a change that multiplies the typical
+       error by k is found after about ``threshold / (log k - delta)`` runs), after
+       ``warmup`` runs. ``NestedTree`` turns an alarm into a chop of the node, or of an
+       ancestor when another of its child regions raised an alarm within ``window``
+       samples (a change seen in two separate regions is a change of the larger map).
+
+    The estimated onset is the end of the run at the minimum of ``m``.
+
+    Args:
+        delta: tolerated rise of a run's mean log error, nats.
+        threshold: alarm level of the cumulative excess, nats.
+        clip: largest excess one run can contribute, nats.
+        memory: runs in the reference's running mean (older ones fade).
+        warmup: runs a detector only averages before it may raise an alarm.
+        gap: largest spacing (samples) between consecutive samples of one run.
+        run_length: most samples in one run.
+        window: samples within which a second alarm in a node's region escalates.
+    """
+
+    def __init__(
+        self,
+        *,
+        delta: float = 0.5,
+        threshold: float = 12.0,
+        clip: float = 4.0,
+        memory: int = 100,
+        warmup: int = 10,
+        gap: int = 5,
+        run_length: int = 40,
+        window: int = 2000,
+    ):
+        self.delta = float(delta)
+        self.threshold = float(threshold)
+        self.clip = float(clip)
+        self.memory = float(memory)
+        self.warmup = float(warmup)
+        self.gap = float(gap)
+        self.run_length = float(run_length)
+        self.window = float(window)
+        self.state = np.zeros((0, ROW))
+
+    def parameters(self) -> tuple[float, ...]:
+        """Arguments of ``run_update`` after ``time``, in order."""
+        return (
+            self.gap,
+            self.run_length,
+            self.delta,
+            self.threshold,
+            self.clip,
+            self.memory,
+            self.warmup,
+        )
+
+    def reset(self, index: int, time: int) -> None:
+        """Restart detector ``index`` as if created at sample ``time``."""
+        if index >= len(self.state):
+            grown = np.zeros((max(index + 1, 2 * len(self.state), 8), ROW))
+            grown[: len(self.state)] = self.state
+            self.state = grown
+        reset_row(self.state[index], float(time))
+
+    def update(self, index: int, value: float, time: int) -> bool:
+        """Feed one error of node ``index``'s map; True when it raised an alarm."""
+        return run_update(self.state[index], value, float(time), *self.parameters()) == 1
+
+    def onset(self, index: int) -> int:
+        """Estimated change onset of detector ``index``: the last sample time before it."""
+        return int(self.state[index, ONSET])
+
+    def nbytes(self, n_rows: int) -> int:
+        """Bytes of ``n_rows`` detectors' state."""
+        return n_rows * ROW * 8
 
 
 class PageHinkleyBank:

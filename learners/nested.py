@@ -27,12 +27,14 @@ import pickle
 import numpy as np
 
 from learners.base import check_box, check_vector
-from learners.change_detection import PageHinkleyBank
+from learners.change_detection import RunDetectorBank
+from learners.nested_core import BAD_X, CLIPPED, CompiledTree, supported
 from learners.nested_tree import NestedTree
 from learners.node_models import FeedForwardNodes, LinearNodes
 from learners.registry import register
 
 NODE_MODELS = ("linear", "ff")
+CORES = ("compiled", "numpy")
 
 
 class NestedNetwork:
@@ -56,15 +58,19 @@ class NestedNetwork:
         max_samples: cap on stored samples (oldest evicted first).
         chop: enable chop-down.
         detector_delta, detector_threshold, detector_clip, detector_memory,
-        detector_warmup: the log-error Page-Hinkley detector per node
-            (``learners.change_detection.PageHinkleyBank``; delta, threshold, clip in
-            nats). The threshold is far above the i.i.d. detector's default because
-            samples arrive in correlated bursts (a reach trial gives up to 40 samples
-            from one pose sequence, all erring alike): a change must persist over
-            several bursts.
+        detector_warmup, detector_gap, detector_run, detector_window: the chop-down
+            detector (``learners.change_detection.RunDetectorBank``): Page-Hinkley on
+            the deepest node's log error where it was trained, one step per run of
+            consecutive samples (a burst, a trial). delta, threshold and clip in nats;
+            memory and warmup in runs; gap (largest spacing within a run), run (most
+            samples in a run) and window (a second alarm in a node's region within it
+            chops the node) in samples.
         ff_hidden, ff_retrain_every, ff_maxiter, ff_max_train: feed-forward nodes' hidden
             units, samples between retrainings, CG iterations, and most recent samples a
             retraining uses.
+        core: "compiled" (numba kernels for the per-sample path, ``learners.nested_core``;
+            used for linear nodes when 2^n <= 1024 and n * max_depth <= 62, else the
+            reference) or "numpy" (the reference implementation, ``NestedTree``).
     """
 
     default_node_model = "linear"
@@ -85,15 +91,19 @@ class NestedNetwork:
         forgetting: float = 1.0,
         max_samples: int = 100_000,
         chop: bool = True,
-        detector_delta: float = 0.75,
-        detector_threshold: float = 150.0,
-        detector_clip: float = 5.0,
-        detector_memory: int = 500,
-        detector_warmup: int = 30,
+        detector_delta: float = 0.5,
+        detector_threshold: float = 12.0,
+        detector_clip: float = 4.0,
+        detector_memory: int = 100,
+        detector_warmup: int = 10,
+        detector_gap: int = 5,
+        detector_run: int = 40,
+        detector_window: int = 2000,
         ff_hidden: int = 5,
         ff_retrain_every: int = 25,
         ff_maxiter: int = 50,
         ff_max_train: int = 2000,
+        core: str = "compiled",
     ):
         self.low, self.high, self.n_outputs, self.seed = low, high, n_outputs, seed
         self.max_depth = max_depth
@@ -110,10 +120,14 @@ class NestedNetwork:
         self.detector_clip = detector_clip
         self.detector_memory = detector_memory
         self.detector_warmup = detector_warmup
+        self.detector_gap = detector_gap
+        self.detector_run = detector_run
+        self.detector_window = detector_window
         self.ff_hidden = ff_hidden
         self.ff_retrain_every = ff_retrain_every
         self.ff_maxiter = ff_maxiter
         self.ff_max_train = ff_max_train
+        self.core = core
         self._tree: NestedTree | None = None
         self._n_clipped = 0
         self._n_clipped_predict = 0
@@ -134,6 +148,7 @@ class NestedNetwork:
             raise ValueError(f"n_outputs must be >= 1, got {self.n_outputs}")
         if not 0 <= int(self.max_depth) <= 64:
             raise ValueError(f"max_depth must be in [0, 64], got {self.max_depth}")
+        depth = int(self.max_depth)
         kind = self.node_model or self.default_node_model
         if kind == "linear":
             model = LinearNodes(
@@ -154,15 +169,21 @@ class NestedNetwork:
             raise ValueError(f"node_model must be one of {NODE_MODELS}, got {kind!r}")
         detectors = None
         if self.chop_down:
-            detectors = PageHinkleyBank(
+            detectors = RunDetectorBank(
                 delta=self.detector_delta,
                 threshold=self.detector_threshold,
                 clip=self.detector_clip,
                 memory=self.detector_memory,
                 warmup=self.detector_warmup,
+                gap=self.detector_gap,
+                run_length=self.detector_run,
+                window=self.detector_window,
             )
+        if self.core not in CORES:
+            raise ValueError(f"core must be one of {CORES}, got {self.core!r}")
+        compiled = self.core == "compiled" and kind == "linear" and supported(n_inputs, depth)
         min_samples = self.min_samples_split
-        return NestedTree(
+        return (CompiledTree if compiled else NestedTree)(
             low,
             high,
             n_outputs,
@@ -191,12 +212,34 @@ class NestedNetwork:
 
     def predict_one(self, x: np.ndarray) -> np.ndarray:
         """Prediction (n_outputs,) at ``x`` (n_inputs,); zeros before any learning."""
+        tree = self.tree
+        if type(tree) is CompiledTree:
+            array = np.asarray(x, dtype=np.float64)
+            if array.shape == (tree.n_inputs,):
+                status, prediction = tree.predict_raw(array)
+                if status >= 0:
+                    self._n_clipped_predict += status
+                    return prediction
+            check_vector(x, tree.n_inputs, "x")  # raises, naming what is wrong
         x, was_clipped = self._clipped(x)
         self._n_clipped_predict += was_clipped
-        return self.tree.predict(x)
+        return tree.predict(x)
 
     def learn_one(self, x: np.ndarray, y: np.ndarray) -> None:
         """Learn one sample; raises ValueError (learner unchanged) on bad input."""
+        tree = self.tree
+        if type(tree) is CompiledTree:
+            x_array = np.asarray(x, dtype=np.float64)
+            y_array = np.asarray(y, dtype=np.float64)
+            if x_array.shape == (tree.n_inputs,) and y_array.shape == (tree.n_outputs,):
+                status = tree.learn_raw(x_array, y_array)
+                if status >= 0:
+                    self._n_clipped += status & CLIPPED
+                    return
+                if status == BAD_X:
+                    check_vector(x, tree.n_inputs, "x")
+            check_vector(x, tree.n_inputs, "x")
+            check_vector(y, tree.n_outputs, "y")  # one of these raises
         x, was_clipped = self._clipped(x)
         y = np.array(y, dtype=np.float64)
         if y.shape != (self.tree.n_outputs,) or not np.isfinite(y).all():
@@ -226,18 +269,23 @@ class NestedNetwork:
         return result
 
     def _memory_bytes(self) -> int:
+        """Bytes of what is stored and of the tree (not of buffer capacity)."""
         tree = self.tree
-        arrays = tree.sample_x.nbytes + tree.sample_y.nbytes + tree.sample_time.nbytes
-        detectors = 0 if tree.detectors is None else tree.detectors.nbytes
+        n_nodes = len(tree.node_of_key)
+        # A stored sample: x, y and its time (8 B each) plus its slot id in its bin's list.
+        samples = tree.n_live * (8 * (tree.n_inputs + tree.n_outputs + 1) + 8)
+        detectors = 0 if tree.detectors is None else tree.detectors.nbytes(n_nodes)
         # Python containers, estimated per entry (exact sizing would cost a full scan):
-        # slot list 8 B/slot, a bin ~ 200 B (dict entries, list, link), a node ~ 600 B.
-        containers = 8 * len(tree.slot_bin) + 200 * len(tree.bins) + 600 * len(tree.depth)
-        return arrays + tree.model.nbytes + detectors + containers
+        # a bin ~ 200 B (dict entries, list, link), a node ~ 600 B.
+        containers = 200 * len(tree.bins) + 600 * n_nodes
+        nodes = n_nodes * (tree.model.node_bytes + tree.table_bytes)
+        return samples + nodes + detectors + containers
 
     @property
     def events(self) -> list[dict[str, int]]:
         """Chop-down events, oldest first: dicts with "sample" (learn count at the chop),
-        "depth", "nodes_removed" and "samples_dropped"."""
+        "onset" (the estimated change point: the region's samples learned at or before it
+        were dropped), "depth", "nodes_removed" and "samples_dropped"."""
         return self.tree.events
 
     # -- extras -----------------------------------------------------------------------

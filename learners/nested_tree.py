@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.change_detection import PageHinkleyBank
+from learners.change_detection import ALARM_INDEX, ALARM_ONSET, ALARM_TIME, RunDetectorBank
 
 
 class NestedTree:
@@ -46,7 +46,7 @@ class NestedTree:
         n_outputs,
         *,
         model,
-        detectors: PageHinkleyBank | None,
+        detectors: RunDetectorBank | None,
         max_depth,
         split_threshold,
         split_threshold_relative,
@@ -80,6 +80,7 @@ class NestedTree:
         self.children: list[dict[int, None]] = []
         self.groups: list[dict[int, dict[int, None]]] = []  # child index -> bins (ordered)
         self.split_stats: list[dict[int, list]] = []  # child index -> [sum, count, needed]
+        self.group_size: list[dict[int, int]] = []  # child index -> stored samples
         self._free: list[int] = []
         # Bins and samples.
         self.bins: dict[int, list[int]] = {}
@@ -155,6 +156,9 @@ class NestedTree:
     def live_nodes(self) -> list[int]:
         return sorted(self.node_of_key.values())
 
+    #: Bytes per node of lookup tables beyond the node model (a compiled tree has some).
+    table_bytes = 0
+
     # -- learning ---------------------------------------------------------------------
 
     def predict(self, x: np.ndarray) -> np.ndarray:
@@ -170,18 +174,42 @@ class NestedTree:
         errors = squared_errors.tolist()
         self._track_outputs(y.tolist())
         deepest = nodes[-1]
+        index = self.child_index(deepest, bin_key)
+        # Evidence only where the map was trained (see RunDetectorBank, rule 1).
+        trained = self._group_size(deepest, index) >= self.min_samples_split
         self._store(x, y, bin_key, deepest)
-        if self.detectors is not None:
-            fired = self.detectors.update(nodes, errors, self.time)
-            if fired >= 0:
-                # The shallowest alarm: its subtree holds every deeper one.
-                node = nodes[fired]
-                self.chop(node, self.detectors.onset(node))
-                return
+        if (
+            trained
+            and self.detectors is not None
+            and self.detectors.update(deepest, errors[-1], self.time)
+        ):
+            self.chop(*self._escalate(deepest, bin_key))
+            return
         for node in due:
             self.model.fit(node, *self._node_samples(node, self.max_train))
         if self.depth[deepest] < self.max_depth:
-            self._count_error(deepest, self.child_index(deepest, bin_key), errors[-1])
+            self._count_error(deepest, index, errors[-1])
+
+    def _escalate(self, node: int, bin_key: int) -> tuple[int, int]:
+        """(node to chop, onset) for an alarm of ``node``: an ancestor whose other child
+        region alarmed within the detectors' window takes over (the change is wider than
+        one region), with the earlier onset; every ancestor above records the alarm."""
+        bank = self.detectors
+        target, onset = node, bank.onset(node)
+        while self.parent[target] >= 0:
+            parent = self.parent[target]
+            row = bank.state[parent]
+            recent = self.time - row[ALARM_TIME] <= bank.window
+            if not (recent and row[ALARM_INDEX] != self.child_index(parent, bin_key)):
+                break
+            target, onset = parent, min(onset, int(row[ALARM_ONSET]))
+        ancestor = target
+        while self.parent[ancestor] >= 0:
+            ancestor = self.parent[ancestor]
+            row = bank.state[ancestor]
+            row[ALARM_TIME], row[ALARM_ONSET] = self.time, onset
+            row[ALARM_INDEX] = self.child_index(ancestor, bin_key)
+        return target, onset
 
     def _track_outputs(self, ys: list[float]) -> None:
         self._output_count += 1
@@ -200,6 +228,29 @@ class NestedTree:
         # Constant outputs: a floor keeps rounding noise from splitting every subspace.
         return self.split_threshold_relative * max(variance, 1e-9 * mean_square, 1e-300)
 
+    # Per-subspace counts (a compiled tree keeps them in arrays instead).
+    def _group_size(self, node: int, index: int) -> int:
+        return self.group_size[node].get(index, 0)
+
+    def _add_to_group(self, node: int, index: int, count: int) -> None:
+        sizes = self.group_size[node]
+        total = sizes.get(index, 0) + count
+        if total:
+            sizes[index] = total
+        else:
+            del sizes[index]
+
+    def _clear_counts(self, node: int) -> None:
+        self.split_stats[node], self.group_size[node] = {}, {}
+
+    def _restart_split_count(self, node: int, index: int, needed: int | None) -> None:
+        """Restart the subspace's error count; the next check after ``needed`` samples
+        (None: forget the subspace, as after its split)."""
+        if needed is None:
+            self.split_stats[node].pop(index, None)
+        else:
+            self.split_stats[node][index] = [0.0, 0, needed]
+
     def _count_error(self, node: int, index: int, error: float) -> None:
         stats = self.split_stats[node].get(index)
         if stats is None:
@@ -207,9 +258,9 @@ class NestedTree:
         stats[0] += error
         stats[1] += 1
         if stats[1] >= stats[2] and stats[0] > self.threshold() * stats[1]:
-            self._consider_split(node, index, stats)
+            self._consider_split(node, index)
 
-    def _consider_split(self, node: int, index: int, stats: list) -> None:
+    def _consider_split(self, node: int, index: int) -> None:
         """The running (prequential) error says split: confirm with the node's current
         error on the stored samples of the subspace (the paper's E_node)."""
         slots = self._slots(self.groups[node].get(index, {}))
@@ -220,17 +271,20 @@ class NestedTree:
                 self._split(node, index, inputs, outputs)
                 return
         # Next check after as many new samples as were checked: amortised O(1) per sample.
-        stats[0], stats[1], stats[2] = 0.0, 0, max(self.min_samples_split, len(slots))
+        self._restart_split_count(node, index, max(self.min_samples_split, len(slots)))
 
     def _split(self, node: int, index: int, inputs: np.ndarray, outputs: np.ndarray) -> None:
         child = self._new_node(
             self.depth[node] + 1, (self.prefix[node] << self.n_inputs) | index, node
         )
-        del self.split_stats[node][index]
+        self._restart_split_count(node, index, None)
+        self._add_to_group(node, index, -self._group_size(node, index))
         child_groups = self.groups[child]
         for bin_key in self.groups[node].pop(index):
             self.bin_node[bin_key] = child
-            child_groups.setdefault(self.child_index(child, bin_key), {})[bin_key] = None
+            child_index = self.child_index(child, bin_key)
+            child_groups.setdefault(child_index, {})[bin_key] = None
+            self._add_to_group(child, child_index, len(self.bins[bin_key]))
         self.model.fit(child, inputs, outputs)
         self.n_splits += 1
 
@@ -242,11 +296,13 @@ class NestedTree:
             self.children.append({})
             self.groups.append({})
             self.split_stats.append({})
+            self.group_size.append({})
         self.depth[node], self.prefix[node], self.parent[node] = depth, prefix, parent
-        self.children[node], self.groups[node], self.split_stats[node] = {}, {}, {}
+        self.children[node], self.groups[node] = {}, {}
         self.node_of_key[self.key(node)] = node
         if parent >= 0:
             self.children[parent][node] = None
+        self._clear_counts(node)
         self._reset_node(node)
         return node
 
@@ -260,6 +316,10 @@ class NestedTree:
     # -- samples ----------------------------------------------------------------------
 
     def _store(self, x: np.ndarray, y: np.ndarray, bin_key: int, node: int) -> None:
+        self._store_sample(x, y, bin_key, node)
+        self._add_to_group(node, self.child_index(node, bin_key), 1)
+
+    def _store_sample(self, x: np.ndarray, y: np.ndarray, bin_key: int, node: int) -> None:
         slot = self._write
         if slot == len(self.slot_bin):
             self._grow_samples()
@@ -292,6 +352,8 @@ class NestedTree:
         del slots[0]  # the globally oldest sample is the oldest of its bin
         self.slot_bin[slot] = None
         self.n_live -= 1
+        node = self.bin_node[bin_key]
+        self._add_to_group(node, self.child_index(node, bin_key), -1)
         if not slots:
             self._remove_bin(bin_key)
 
@@ -334,10 +396,12 @@ class NestedTree:
         region = [b for n in [node, *removed] for group in self.groups[n].values() for b in group]
         for child in removed:
             del self.node_of_key[self.key(child)]
-            self.children[child], self.groups[child], self.split_stats[child] = {}, {}, {}
+            self.children[child], self.groups[child] = {}, {}
+            self._clear_counts(child)
             self.parent[child] = -1
             self._free.append(child)
-        self.children[node], self.groups[node], self.split_stats[node] = {}, {}, {}
+        self.children[node], self.groups[node] = {}, {}
+        self._clear_counts(node)
         dropped = 0
         for bin_key in region:
             slots = self.bins[bin_key]
@@ -348,7 +412,9 @@ class NestedTree:
             if keep:
                 self.bins[bin_key] = keep
                 self.bin_node[bin_key] = node
-                self.groups[node].setdefault(self.child_index(node, bin_key), {})[bin_key] = None
+                index = self.child_index(node, bin_key)
+                self.groups[node].setdefault(index, {})[bin_key] = None
+                self._add_to_group(node, index, len(keep))
             else:
                 del self.bins[bin_key], self.bin_node[bin_key]
         self.n_live -= dropped
@@ -365,6 +431,7 @@ class NestedTree:
         self.model.fit(node, *self._node_samples(node, self.max_train))
         event = {
             "sample": self.time,
+            "onset": int(onset),
             "depth": self.depth[node],
             "nodes_removed": len(removed),
             "samples_dropped": dropped,

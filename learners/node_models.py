@@ -14,7 +14,7 @@ conjugate gradient (scipy) on the node's samples when created and every
 
 Both expose: ``ensure_capacity``, ``init_node``, ``restart``, ``fit``, ``learn_path`` (prequential
 squared errors of the path's nodes and the nodes due for a refit), ``predict``,
-``predict_many`` and ``nbytes``.
+``predict_many`` and ``node_bytes``.
 """
 
 from __future__ import annotations
@@ -60,8 +60,9 @@ class _NodeArrays:
         return scale, shift
 
     @property
-    def nbytes(self) -> int:
-        return int(self.state.nbytes)
+    def node_bytes(self) -> int:
+        """Bytes of one node's state."""
+        return 8 * self.state.shape[1]
 
 
 class LinearNodes(_NodeArrays):
@@ -276,5 +277,5 @@ class FeedForwardNodes(_NodeArrays):
         return self._forward(self.state[node, self._parameters], self._local(node, inputs))[0]
 
     @property
-    def nbytes(self) -> int:
-        return int(self.state.nbytes + self.since_training.nbytes)
+    def node_bytes(self) -> int:
+        return 8 * self.state.shape[1] + 8  # + its samples-since-training count

@@ -276,7 +276,8 @@ def check_chop(net, point, depth, onset) -> None:
     outside_bins = {b: list(s) for b, s in tree.bins.items() if not in_region(b)}
     region_before = sum(len(s) for b, s in tree.bins.items() if in_region(b))
     event = net.chop(point, depth=depth, onset=onset)
-    assert set(event) == {"sample", "depth", "nodes_removed", "samples_dropped"}
+    assert set(event) == {"sample", "onset", "depth", "nodes_removed", "samples_dropped"}
+    assert event["onset"] == onset
     assert event["nodes_removed"] == len(removed_keys) and event["depth"] == node_depth
     assert not removed_keys & set(tree.node_of_key)
     assert tree.children[node] == {}

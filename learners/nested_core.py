@@ -1,0 +1,374 @@
+"""The nested network's compiled core: the per-sample path in numba (linear nodes).
+
+``CompiledTree`` is ``NestedTree`` with the hot path of ``learn`` and ``predict`` in two
+numba kernels: input check and clipping, bin key, path lookup, RLS on every node of the
+path, the output statistics, the detector update (the same ``run_update`` the reference
+runs, compiled) and the split bookkeeping. Rare events stay in Python on the same
+structures as the reference: storing the sample in its bin, splits, chop-downs, evictions.
+The per-node lookup tables the kernels need (child ids, stored samples and error counts
+per subspace) are arrays of shape (nodes, 2^n), so the core is used when ``2^n <= 1024``
+and the bin key fits in 62 bits (``supported``); otherwise ``NestedNetwork`` uses the
+reference. The reference (``NestedTree`` with ``LinearNodes``) stays the definition:
+tests/learners/test_nested_core.py checks that both give the same tree and predictions.
+
+Compilation is cached on disk (``cache=True``): numba writes next to this file, or when
+that is not writable to ``NUMBA_CACHE_DIR`` (set here to a per-user temporary directory
+if unset), so a fresh clone compiles once (a few seconds) and later processes load.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def _ensure_cache_dir() -> None:
+    """Point numba's cache somewhere writable when the package directory is not."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    here = Path(__file__).parent / "__pycache__"
+    try:
+        here.mkdir(exist_ok=True)
+        probe = here / f".numba-probe-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+    except OSError:
+        uid = os.getuid() if hasattr(os, "getuid") else 0
+        os.environ["NUMBA_CACHE_DIR"] = str(Path(tempfile.gettempdir()) / f"oscar-numba-{uid}")
+
+
+_ensure_cache_dir()
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+from learners.change_detection import run_update  # noqa: E402
+from learners.nested_tree import NestedTree  # noqa: E402
+
+#: Largest 2^n the per-node tables allow, and most bits of a bin key.
+MAX_CHILDREN = 1024
+MAX_KEY_BITS = 62
+
+# Rows of the int table ``nodes[node, row, index]``.
+CHILD, GROUP, COUNT, NEEDED = 0, 1, 2, 3
+# Layout of ``floats``: low (n), width (n), high (n), these scalars, the outputs' running
+# mean (o) and sum of squared deviations (o).
+OUT_COUNT, ABS_THRESHOLD, REL_THRESHOLD, FORGETTING = 0, 1, 2, 3
+GAP = 4  # then run_length, delta, threshold, clip, memory, warmup
+N_SCALARS = 11
+# Status bits of the learn kernel (negative: bad input, nothing changed).
+CLIPPED, ALARM, SPLIT_CHECK = 1, 2, 4
+BAD_X, BAD_Y = -1, -2
+
+
+def supported(n_inputs: int, max_depth: int) -> bool:
+    """Whether the compiled core handles this shape."""
+    return (1 << n_inputs) <= MAX_CHILDREN and n_inputs * max_depth <= MAX_KEY_BITS
+
+
+@numba.njit(cache=True)
+def _clip_and_key(x, xc, ints, floats):
+    """Clip ``x`` into the box (into ``xc``), return (bin key, clipped?) or (-1, 0) when
+    ``x`` is not finite. ``ints`` = [n, o, D, cells, min_split, has_detector, spread...,
+    shifts...]."""
+    n = ints[0]
+    for k in range(n):
+        if not np.isfinite(x[k]):
+            return -1, 0
+    clipped = 0
+    for k in range(n):
+        value, low, high = x[k], floats[k], floats[2 * n + k]
+        if value < low:
+            value, clipped = low, 1
+        elif value > high:
+            value, clipped = high, 1
+        xc[k] = value
+    return _key(xc, ints, floats), clipped
+
+
+@numba.njit(cache=True)
+def _key(xc, ints, floats):
+    """NestedTree.bin_key: the edges decide where the float division lands off a cell."""
+    n, cells = ints[0], ints[3]
+    key = 0
+    for k in range(n):
+        value, low, width = xc[k], floats[k], floats[n + k]
+        cell = min(int((value - low) / width * cells), cells - 1)
+        if cell > 0 and value < low + width * (cell / cells):
+            cell -= 1
+        elif cell < cells - 1 and value >= low + width * ((cell + 1) / cells):
+            cell += 1
+        key |= ints[6 + cell] << k
+    return key
+
+
+@numba.njit(cache=True)
+def _path(key, ints, nodes, path):
+    """Fill ``path`` with the node ids root -> deepest; return its length."""
+    n, depth, cells = ints[0], ints[2], ints[3]
+    shifts = 6 + cells
+    mask = (1 << n) - 1
+    node, length = 0, 1
+    path[0] = 0
+    for d in range(1, depth + 1):
+        child = nodes[node, CHILD, (key >> ints[shifts + d]) & mask]
+        if child < 0:
+            break
+        node = child
+        path[length] = node
+        length += 1
+    return length
+
+
+@numba.njit(cache=True)
+def _threshold(floats, n, o):
+    """NestedTree.threshold, from the output statistics in ``floats``."""
+    base = 3 * n
+    absolute = floats[base + ABS_THRESHOLD]
+    if not np.isnan(absolute):
+        return absolute
+    count = max(floats[base + OUT_COUNT], 1.0)
+    m2 = 0.0
+    for k in range(o):
+        m2 += floats[base + N_SCALARS + o + k]
+    variance = m2 / count
+    mean_square = 0.0
+    for k in range(o):
+        mean = floats[base + N_SCALARS + k]
+        mean_square += mean * mean
+    mean_square += variance
+    return floats[base + REL_THRESHOLD] * max(variance, 1e-9 * mean_square, 1e-300)
+
+
+@numba.njit(cache=True)
+def predict_linear(x, ints, floats, nodes, model, path):
+    """(status, prediction): status as ``learn_linear``'s (CLIPPED or BAD_X)."""
+    n, o = ints[0], ints[1]
+    xc = np.empty(n)
+    key, clipped = _clip_and_key(x, xc, ints, floats)
+    prediction = np.zeros(o)
+    if key < 0:
+        return BAD_X, prediction
+    node = path[_path(key, ints, nodes, path) - 1]
+    row = model[node]
+    m = n + 1
+    for j in range(o):
+        total = 0.0
+        for k in range(n):
+            total += row[2 * n + j * m + k] * ((xc[k] - row[k]) / row[n + k])
+        prediction[j] = total + row[2 * n + j * m + n]
+    return clipped, prediction
+
+
+@numba.njit(cache=True)
+def learn_linear(x, y, xc, ints, floats, nodes, split_sum, model, detectors, path, errors, time):
+    """One sample's compiled path (NestedTree.learn up to the Python-side events).
+
+    Returns (status, bin key, path length): status bits CLIPPED, ALARM (the deepest
+    node's detector fired: chop), SPLIT_CHECK (its subspace is due a split check), or
+    BAD_X / BAD_Y with nothing changed.
+    """
+    n, o, depth, min_split = ints[0], ints[1], ints[2], ints[4]
+    key, clipped = _clip_and_key(x, xc, ints, floats)
+    if key < 0:
+        return BAD_X, 0, 0
+    for j in range(o):
+        if not np.isfinite(y[j]):
+            return BAD_Y, 0, 0
+    length = _path(key, ints, nodes, path)
+    m = n + 1
+    base = 3 * n
+    forgetting = floats[base + FORGETTING]
+    phi = np.empty(m)
+    p_phi = np.empty(m)
+    for position in range(length):
+        row = model[path[position]]
+        for k in range(n):
+            phi[k] = (xc[k] - row[k]) / row[n + k]
+        phi[n] = 1.0
+        weights, covariance = 2 * n, 2 * n + o * m
+        denominator = forgetting
+        for i in range(m):
+            total = 0.0
+            for k in range(m):
+                total += row[covariance + i * m + k] * phi[k]
+            p_phi[i] = total
+            denominator += phi[i] * total
+        squared = 0.0
+        for j in range(o):
+            total = 0.0
+            for k in range(m):
+                total += row[weights + j * m + k] * phi[k]
+            error = y[j] - total
+            squared += error * error
+            for k in range(m):
+                row[weights + j * m + k] += error * (p_phi[k] / denominator)
+        for i in range(m):
+            for k in range(m):
+                row[covariance + i * m + k] -= p_phi[i] * (p_phi[k] / denominator)
+        if forgetting != 1.0:
+            for i in range(m * m):
+                row[covariance + i] /= forgetting
+        errors[position] = squared
+    # Output statistics (NestedTree._track_outputs).
+    count = floats[base + OUT_COUNT] + 1.0
+    floats[base + OUT_COUNT] = count
+    for k in range(o):
+        mean = floats[base + N_SCALARS + k]
+        delta = y[k] - mean
+        mean += delta / count
+        floats[base + N_SCALARS + k] = mean
+        floats[base + N_SCALARS + o + k] += delta * (y[k] - mean)
+    deepest = path[length - 1]
+    index = 0
+    if length - 1 < depth:
+        index = (key >> ints[6 + ints[3] + length]) & ((1 << n) - 1)
+    trained = nodes[deepest, GROUP, index] >= min_split
+    nodes[deepest, GROUP, index] += 1  # the sample is stored in this subspace
+    status = clipped
+    error = errors[length - 1]
+    if trained and ints[5] == 1:
+        alarm = run_update(
+            detectors[deepest],
+            error,
+            float(time),
+            floats[base + GAP],
+            floats[base + GAP + 1],
+            floats[base + GAP + 2],
+            floats[base + GAP + 3],
+            floats[base + GAP + 4],
+            floats[base + GAP + 5],
+            floats[base + GAP + 6],
+        )
+        if alarm == 1:
+            return status | ALARM, key, length
+    if length - 1 < depth:
+        split_sum[deepest, index] += error
+        nodes[deepest, COUNT, index] += 1
+        counted = nodes[deepest, COUNT, index]
+        if counted >= nodes[deepest, NEEDED, index]:
+            if split_sum[deepest, index] > _threshold(floats, n, o) * counted:
+                status |= SPLIT_CHECK
+    return status, key, length
+
+
+class CompiledTree(NestedTree):
+    """``NestedTree`` whose per-sample path runs in the kernels above (linear nodes only).
+
+    Same constructor, structures and inspection methods as ``NestedTree``; the per-subspace
+    counts live in the int table ``_nodes[node, row, index]`` (rows CHILD, GROUP, COUNT,
+    NEEDED) and ``_split_sum``, the output statistics in ``_floats``.
+    """
+
+    def __init__(self, low, high, n_outputs, **kwargs):
+        n_children = 1 << len(low)
+        self._nodes = np.zeros((0, 4, n_children), dtype=np.int64)
+        self._split_sum = np.zeros((0, n_children))
+        self._min_split = int(kwargs["min_samples_split"])
+        super().__init__(low, high, n_outputs, **kwargs)
+        n, o, depth = self.n_inputs, self.n_outputs, self.max_depth
+        has_detector = self.detectors is not None
+        header = [n, o, depth, self._cells, self.min_samples_split, int(has_detector)]
+        self._ints = np.array([*header, *self._spread, *self._shifts], dtype=np.int64)
+        scalars = np.zeros(N_SCALARS)
+        scalars[ABS_THRESHOLD] = np.nan if self.split_threshold is None else self.split_threshold
+        scalars[REL_THRESHOLD] = self.split_threshold_relative
+        scalars[FORGETTING] = self.model.forgetting
+        if has_detector:
+            scalars[GAP : GAP + 7] = self.detectors.parameters()
+        self._floats = np.concatenate([low, high - low, high, scalars, np.zeros(2 * o)])
+        self._xc = np.zeros(n)
+        self._path_buffer = np.zeros(depth + 1, dtype=np.int64)
+        self._errors = np.zeros(depth + 1)
+        self._no_detectors = np.zeros((1, 12))
+
+    @property
+    def table_bytes(self) -> int:
+        return int(self._nodes[0].nbytes + self._split_sum[0].nbytes)
+
+    # -- the per-sample path ------------------------------------------------------------
+
+    def learn_raw(self, x: np.ndarray, y: np.ndarray) -> int:
+        """Learn one sample (float64 vectors of the right shapes, maybe not finite).
+
+        Returns the kernel's status: CLIPPED bit set when ``x`` was clipped; BAD_X or
+        BAD_Y (negative) with the tree unchanged when an input is not finite."""
+        if self._write == len(self.slot_bin):  # the sample buffer must grow first
+            if not (np.isfinite(x).all() and np.isfinite(y).all()):
+                return BAD_X if not np.isfinite(x).all() else BAD_Y
+            self._grow_samples()
+        self.time += 1
+        detectors = self._no_detectors if self.detectors is None else self.detectors.state
+        status, key, length = learn_linear(
+            x,
+            y,
+            self._xc,
+            self._ints,
+            self._floats,
+            self._nodes,
+            self._split_sum,
+            self.model.state,
+            detectors,
+            self._path_buffer,
+            self._errors,
+            self.time,
+        )
+        if status < 0:
+            self.time -= 1
+            return status
+        deepest = int(self._path_buffer[length - 1])
+        self._store_sample(self._xc, y, key, deepest)
+        if status & ALARM:
+            self.chop(*self._escalate(deepest, key))
+        elif status & SPLIT_CHECK:
+            self._consider_split(deepest, self.child_index(deepest, key))
+        return status
+
+    def predict_raw(self, x: np.ndarray) -> tuple[int, np.ndarray]:
+        """(status, prediction) for a float64 vector of the right shape (CLIPPED or BAD_X)."""
+        return predict_linear(
+            x, self._ints, self._floats, self._nodes, self.model.state, self._path_buffer
+        )
+
+    def learn(self, x: np.ndarray, y: np.ndarray) -> None:
+        self.learn_raw(x, y)
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        return self.predict_raw(x)[1]
+
+    def threshold(self) -> float:
+        return float(_threshold(self._floats, self.n_inputs, self.n_outputs))
+
+    # -- the per-subspace tables --------------------------------------------------------
+
+    def _new_node(self, depth: int, prefix: int, parent: int) -> int:
+        node = super()._new_node(depth, prefix, parent)
+        if parent >= 0:
+            self._nodes[parent, CHILD, prefix & (self.n_children - 1)] = node
+        return node
+
+    def _group_size(self, node: int, index: int) -> int:
+        return int(self._nodes[node, GROUP, index])
+
+    def _add_to_group(self, node: int, index: int, count: int) -> None:
+        self._nodes[node, GROUP, index] += count
+
+    def _clear_counts(self, node: int) -> None:
+        if node >= len(self._nodes):
+            size = max(node + 1, 2 * len(self._nodes), 8)
+            nodes = np.zeros((size, *self._nodes.shape[1:]), dtype=np.int64)
+            nodes[: len(self._nodes)] = self._nodes
+            split_sum = np.zeros((size, self._split_sum.shape[1]))
+            split_sum[: len(self._split_sum)] = self._split_sum
+            self._nodes, self._split_sum = nodes, split_sum
+        self._nodes[node, CHILD] = -1
+        self._nodes[node, GROUP] = 0
+        self._nodes[node, COUNT] = 0
+        self._nodes[node, NEEDED] = self._min_split
+        self._split_sum[node] = 0.0
+
+    def _restart_split_count(self, node: int, index: int, needed: int | None) -> None:
+        self._nodes[node, COUNT, index] = 0
+        self._nodes[node, NEEDED, index] = self._min_split if needed is None else needed
+        self._split_sum[node, index] = 0.0
