@@ -129,8 +129,8 @@ class RunDetectorBank:
     Three rules keep such streams from looking like change:
 
     1. *Only the deepest node on a sample's path is tested* (the map that predicts there),
-       and only when the sample's subspace of that node already holds at least
-       ``min_samples`` stored samples (``NestedTree`` checks this): the map has been
+       and only when the sample's subspace of that node already holds stored samples
+       (``NestedTree`` checks this, ``detector_trained`` of them): the map has been
        trained there, so a large error is not extrapolation into new territory. Coarse
        nodes' errors depend on where in their box the samples fall, not only on change.
     2. *A run, not a sample, is one observation* (``run_update``): the mean log error

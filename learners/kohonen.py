@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from learners import kohonen_core
 from learners.base import check_box, check_vector
 from learners.registry import register
 
@@ -65,6 +66,8 @@ class KohonenNet:
         width_initial, width_final: neighbourhood width sigma, in lattice units.
         anneal_samples: samples over which the rates and width decay exponentially from their
             initial to their final values (constant afterwards).
+        core: "compiled" (the numba loops of ``learners.kohonen_core``) or "numpy" (the
+            vectorised reference below); same results up to rounding.
     """
 
     def __init__(
@@ -82,7 +85,11 @@ class KohonenNet:
         width_initial: float = 2.0,
         width_final: float = 0.5,
         anneal_samples: int = 5000,
+        core: str = "compiled",
     ) -> None:
+        if core not in ("compiled", "numpy"):
+            raise ValueError(f"core must be 'compiled' or 'numpy', got {core!r}")
+        self.core = core
         self.low, self.high = check_box(low, high)
         self.n_outputs = int(n_outputs)
         self.seed = seed
@@ -138,6 +145,8 @@ class KohonenNet:
         """The winner's local linear prediction at ``x``; shape (n_outputs,)."""
         z = self._normalise(check_vector(x, self.n_inputs, "x"))
         self._ensure_state()
+        if self.core == "compiled":
+            return kohonen_core.predict(z, self._weights, self._outputs, self._jacobians)
         winner = int(np.argmin(np.sum((self._weights - z) ** 2, axis=1)))
         return self._outputs[winner] + self._jacobians[winner] @ (z - self._weights[winner])
 
@@ -146,13 +155,28 @@ class KohonenNet:
         z = self._normalise(check_vector(x, self.n_inputs, "x"))
         target = check_vector(y, self.n_outputs, "y")
         self._ensure_state()
-        offsets = z - self._weights
-        winner = int(np.argmin(np.sum(offsets**2, axis=1)))
         width = self._annealed(self.width_initial, self.width_final)
-        lattice_distance2 = np.sum((self._lattice - self._lattice[winner]) ** 2, axis=1)
-        neighbourhood = np.exp(-lattice_distance2 / (2.0 * width**2))
         weight_step = self._annealed(self.weight_rate_initial, self.weight_rate_final)
         output_step = self._annealed(self.output_rate_initial, self.output_rate_final)
+        if self.core == "compiled":
+            kohonen_core.learn(
+                z,
+                target,
+                self._weights,
+                self._outputs,
+                self._jacobians,
+                self._lattice,
+                width,
+                weight_step,
+                output_step,
+                _JACOBIAN_REGULARISER,
+            )
+            self.n_learned += 1
+            return
+        offsets = z - self._weights
+        winner = int(np.argmin(np.sum(offsets**2, axis=1)))
+        lattice_distance2 = np.sum((self._lattice - self._lattice[winner]) ** 2, axis=1)
+        neighbourhood = np.exp(-lattice_distance2 / (2.0 * width**2))
         errors = target - self._outputs - np.einsum("rij,rj->ri", self._jacobians, offsets)
         scaled = (output_step * neighbourhood)[:, None] * errors
         self._outputs += scaled

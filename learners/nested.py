@@ -64,7 +64,9 @@ class NestedNetwork:
             consecutive samples (a burst, a trial). delta, threshold and clip in nats;
             memory and warmup in runs; gap (largest spacing within a run), run (most
             samples in a run) and window (a second alarm in a node's region within it
-            chops the node) in samples.
+            chops the node) in samples. detector_trained: stored samples the deepest
+            node's subspace must hold for a sample there to count as evidence (fewer:
+            the map extrapolates there, a large error is no sign of change).
         ff_hidden, ff_retrain_every, ff_maxiter, ff_max_train: feed-forward nodes' hidden
             units, samples between retrainings, CG iterations, and most recent samples a
             retraining uses.
@@ -99,6 +101,7 @@ class NestedNetwork:
         detector_gap: int = 5,
         detector_run: int = 40,
         detector_window: int = 2000,
+        detector_trained: int = 1,
         ff_hidden: int = 5,
         ff_retrain_every: int = 25,
         ff_maxiter: int = 50,
@@ -123,6 +126,7 @@ class NestedNetwork:
         self.detector_gap = detector_gap
         self.detector_run = detector_run
         self.detector_window = detector_window
+        self.detector_trained = detector_trained
         self.ff_hidden = ff_hidden
         self.ff_retrain_every = ff_retrain_every
         self.ff_maxiter = ff_maxiter
@@ -195,6 +199,7 @@ class NestedNetwork:
             min_samples_split=2 * (n_inputs + 1) if min_samples is None else min_samples,
             max_samples=self.max_samples,
             max_train=max_train,
+            detector_trained=self.detector_trained,
         )
 
     def _clipped(self, x) -> tuple[np.ndarray, bool]:

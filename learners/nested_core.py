@@ -11,40 +11,17 @@ and the bin key fits in 62 bits (``supported``); otherwise ``NestedNetwork`` use
 reference. The reference (``NestedTree`` with ``LinearNodes``) stays the definition:
 tests/learners/test_nested_core.py checks that both give the same tree and predictions.
 
-Compilation is cached on disk (``cache=True``): numba writes next to this file, or when
-that is not writable to ``NUMBA_CACHE_DIR`` (set here to a per-user temporary directory
-if unset), so a fresh clone compiles once (a few seconds) and later processes load.
+Compilation is cached on disk (``cache=True``, see ``learners.jit``): a fresh clone
+compiles once and later processes load the machine code.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
-from pathlib import Path
+import numpy as np
 
-
-def _ensure_cache_dir() -> None:
-    """Point numba's cache somewhere writable when the package directory is not."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
-    here = Path(__file__).parent / "__pycache__"
-    try:
-        here.mkdir(exist_ok=True)
-        probe = here / f".numba-probe-{os.getpid()}"
-        probe.touch()
-        probe.unlink()
-    except OSError:
-        uid = os.getuid() if hasattr(os, "getuid") else 0
-        os.environ["NUMBA_CACHE_DIR"] = str(Path(tempfile.gettempdir()) / f"oscar-numba-{uid}")
-
-
-_ensure_cache_dir()
-
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
-
-from learners.change_detection import run_update  # noqa: E402
-from learners.nested_tree import NestedTree  # noqa: E402
+from learners.change_detection import run_update
+from learners.jit import njit
+from learners.nested_tree import NestedTree
 
 #: Largest 2^n the per-node tables allow, and most bits of a bin key.
 MAX_CHILDREN = 1024
@@ -60,6 +37,9 @@ N_SCALARS = 11
 # Status bits of the learn kernel (negative: bad input, nothing changed).
 CLIPPED, ALARM, SPLIT_CHECK = 1, 2, 4
 BAD_X, BAD_Y = -1, -2
+# ``ints`` = [n, o, D, cells, min_samples_split, has_detector, detector_trained,
+#             spread (cells entries), shifts (D + 1 entries)].
+HEADER = 7
 
 
 def supported(n_inputs: int, max_depth: int) -> bool:
@@ -67,11 +47,10 @@ def supported(n_inputs: int, max_depth: int) -> bool:
     return (1 << n_inputs) <= MAX_CHILDREN and n_inputs * max_depth <= MAX_KEY_BITS
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _clip_and_key(x, xc, ints, floats):
     """Clip ``x`` into the box (into ``xc``), return (bin key, clipped?) or (-1, 0) when
-    ``x`` is not finite. ``ints`` = [n, o, D, cells, min_split, has_detector, spread...,
-    shifts...]."""
+    ``x`` is not finite."""
     n = ints[0]
     for k in range(n):
         if not np.isfinite(x[k]):
@@ -87,7 +66,7 @@ def _clip_and_key(x, xc, ints, floats):
     return _key(xc, ints, floats), clipped
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _key(xc, ints, floats):
     """NestedTree.bin_key: the edges decide where the float division lands off a cell."""
     n, cells = ints[0], ints[3]
@@ -99,15 +78,15 @@ def _key(xc, ints, floats):
             cell -= 1
         elif cell < cells - 1 and value >= low + width * ((cell + 1) / cells):
             cell += 1
-        key |= ints[6 + cell] << k
+        key |= ints[HEADER + cell] << k
     return key
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _path(key, ints, nodes, path):
     """Fill ``path`` with the node ids root -> deepest; return its length."""
     n, depth, cells = ints[0], ints[2], ints[3]
-    shifts = 6 + cells
+    shifts = HEADER + cells
     mask = (1 << n) - 1
     node, length = 0, 1
     path[0] = 0
@@ -121,7 +100,7 @@ def _path(key, ints, nodes, path):
     return length
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _threshold(floats, n, o):
     """NestedTree.threshold, from the output statistics in ``floats``."""
     base = 3 * n
@@ -141,7 +120,7 @@ def _threshold(floats, n, o):
     return floats[base + REL_THRESHOLD] * max(variance, 1e-9 * mean_square, 1e-300)
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def predict_linear(x, ints, floats, nodes, model, path):
     """(status, prediction): status as ``learn_linear``'s (CLIPPED or BAD_X)."""
     n, o = ints[0], ints[1]
@@ -161,7 +140,7 @@ def predict_linear(x, ints, floats, nodes, model, path):
     return clipped, prediction
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def learn_linear(x, y, xc, ints, floats, nodes, split_sum, model, detectors, path, errors, time):
     """One sample's compiled path (NestedTree.learn up to the Python-side events).
 
@@ -169,7 +148,7 @@ def learn_linear(x, y, xc, ints, floats, nodes, split_sum, model, detectors, pat
     node's detector fired: chop), SPLIT_CHECK (its subspace is due a split check), or
     BAD_X / BAD_Y with nothing changed.
     """
-    n, o, depth, min_split = ints[0], ints[1], ints[2], ints[4]
+    n, o, depth = ints[0], ints[1], ints[2]
     key, clipped = _clip_and_key(x, xc, ints, floats)
     if key < 0:
         return BAD_X, 0, 0
@@ -223,8 +202,8 @@ def learn_linear(x, y, xc, ints, floats, nodes, split_sum, model, detectors, pat
     deepest = path[length - 1]
     index = 0
     if length - 1 < depth:
-        index = (key >> ints[6 + ints[3] + length]) & ((1 << n) - 1)
-    trained = nodes[deepest, GROUP, index] >= min_split
+        index = (key >> ints[HEADER + ints[3] + length]) & ((1 << n) - 1)
+    trained = nodes[deepest, GROUP, index] >= ints[6]
     nodes[deepest, GROUP, index] += 1  # the sample is stored in this subspace
     status = clipped
     error = errors[length - 1]
@@ -269,7 +248,8 @@ class CompiledTree(NestedTree):
         super().__init__(low, high, n_outputs, **kwargs)
         n, o, depth = self.n_inputs, self.n_outputs, self.max_depth
         has_detector = self.detectors is not None
-        header = [n, o, depth, self._cells, self.min_samples_split, int(has_detector)]
+        trained = self.detector_trained
+        header = [n, o, depth, self._cells, self.min_samples_split, int(has_detector), trained]
         self._ints = np.array([*header, *self._spread, *self._shifts], dtype=np.int64)
         scalars = np.zeros(N_SCALARS)
         scalars[ABS_THRESHOLD] = np.nan if self.split_threshold is None else self.split_threshold

@@ -37,6 +37,8 @@ class NestedTree:
         min_samples_split: stored samples a subspace needs before it may split.
         max_samples: cap on stored samples.
         max_train: most recent samples a refit (feed-forward retraining) uses.
+        detector_trained: stored samples the deepest node's subspace needs before a
+            sample there counts as evidence of change (see ``RunDetectorBank``).
     """
 
     def __init__(
@@ -53,6 +55,7 @@ class NestedTree:
         min_samples_split,
         max_samples,
         max_train,
+        detector_trained=1,
     ):
         self.low, self.high = low, high
         self.n_inputs, self.n_outputs = len(low), int(n_outputs)
@@ -64,6 +67,7 @@ class NestedTree:
         self.min_samples_split = int(min_samples_split)
         self.max_samples = int(max_samples)
         self.max_train = int(max_train)
+        self.detector_trained = int(detector_trained)
         n, depth = self.n_inputs, self.max_depth
         self._cells = 1 << depth
         self._low, self._width = low.tolist(), (high - low).tolist()
@@ -176,7 +180,7 @@ class NestedTree:
         deepest = nodes[-1]
         index = self.child_index(deepest, bin_key)
         # Evidence only where the map was trained (see RunDetectorBank, rule 1).
-        trained = self._group_size(deepest, index) >= self.min_samples_split
+        trained = self._group_size(deepest, index) >= self.detector_trained
         self._store(x, y, bin_key, deepest)
         if (
             trained
