@@ -38,7 +38,7 @@ Example:
 
 from __future__ import annotations
 
-from math import log
+from math import exp, log
 
 import numpy as np
 from numba.extending import register_jitable
@@ -51,111 +51,141 @@ _FLOOR = 1e-6
 _DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
 
 
-# -- the nested network's detector: runs of evidence ------------------------------------
+# -- the nested network's detector: matched evidence in runs ----------------------------
 
-#: Columns of a ``RunDetectorBank`` row.
-RUNS, REFERENCE, CUMSUM, MINIMUM, ONSET, MEAN_ERROR = 0, 1, 2, 3, 4, 5
-RUN_SUM, RUN_COUNT, RUN_LAST, ALARM_TIME, ALARM_INDEX, ALARM_ONSET = 6, 7, 8, 9, 10, 11
-ROW = 12
-#: "No alarm yet" in ``ALARM_TIME``: far enough in the past for any window.
-NEVER = -1e18
+#: Columns of a ``RunDetectorBank`` row (per node).
+RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST = 0, 1, 2, 3, 4, 5, 6
+ROW = 7
+#: Indices into the parameter vector of ``path_update``.
+GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY, WARMUP, TRAINED = 0, 1, 2, 3, 4, 5, 6, 7
+N_PARAMETERS = 8
 
 
 @register_jitable
-def reset_row(row, time: float) -> None:
-    """Restart a detector row as if created at sample ``time`` (plain Python: numba
-    compiles this same function for the compiled core)."""
+def reset_row(row, reference, seen, time) -> None:
+    """Restart one node's detector (its row and its per-subspace references) at ``time``
+    (plain Python: numba compiles this same function for the compiled core)."""
     for column in range(ROW):
         row[column] = 0.0
     row[ONSET] = time
-    row[RUN_LAST] = NEVER
-    row[ALARM_TIME] = NEVER
-    row[ALARM_INDEX] = -1.0
+    for index in range(reference.shape[0]):
+        reference[index] = 0.0
+        seen[index] = 0.0
 
 
 @register_jitable
-def run_update(row, value, time, gap, run_length, delta, threshold, clip, memory, warmup):
-    """Feed one error ``value`` (>= 0) of the node's map, learned at sample ``time``, to the
-    detector ``row``; return 1 when the run it closes raises an alarm, else 0.
+def path_update(rows, reference, seen, path, subspaces, errors, length, time, parameters):
+    """Feed one sample's errors to the detectors of the nodes on its path.
 
-    A *run* is the node's evidence samples each at most ``gap`` samples after the previous
-    one, at most ``run_length`` of them: one burst, one trial. The run's mean log-error
-    excess over the reference is one Page-Hinkley step (see ``RunDetectorBank``). Plain
-    Python on a float row so that numba compiles the very same code.
+    ``path[:length]``: node ids root -> deepest; ``subspaces[i]``: the sample's child
+    index in node ``path[i]``; ``errors[i]``: that node's squared error on the sample
+    before learning it. Returns the position of the shallowest node whose detector
+    raised an alarm, or -1. See ``RunDetectorBank`` for the rules.
     """
-    mean = row[MEAN_ERROR]
-    value_log = log(value + _FLOOR * mean + _TINY)
-    row[MEAN_ERROR] = mean + (value - mean) / min(row[RUNS] + row[RUN_COUNT] + 1.0, memory)
+    clip, memory, trained = parameters[CLIP], parameters[MEMORY], parameters[TRAINED]
+    deep_node, deep_index = path[length - 1], subspaces[length - 1]
+    deep_trained = seen[deep_node, deep_index] >= trained
+    deep_excess = (
+        _log_error(errors[length - 1], reference[deep_node, deep_index])
+        - (reference[deep_node, deep_index])
+    )
+    first = -1
+    for position in range(length):
+        node, index = path[position], subspaces[position]
+        count, mean = seen[node, index], reference[node, index]
+        value_log = _log_error(errors[position], mean)
+        excess = value_log - mean
+        if deep_trained and count >= trained:
+            # Evidence only as strong as the local map's: a coarse node's error that rises
+            # where the deepest map's does not is covariate shift, not change.
+            alarm = _run_step(rows[node], min(excess, deep_excess), time, parameters)
+            if alarm == 1 and first < 0:
+                first = position
+        count += 1.0
+        if count > 1.0:
+            excess = min(max(excess, -clip), clip)
+        reference[node, index] = mean + excess / min(count, memory)
+        seen[node, index] = count
+    return first
+
+
+@register_jitable
+def _log_error(value, reference):
+    # The floor (1e-6 x the typical error) keeps an exact fit from being a singularity.
+    return log(value + _FLOOR * exp(reference) + _TINY)
+
+
+@register_jitable
+def _run_step(row, excess, time, parameters):
+    """Add one evidence sample to the node's current run; close the run when the sample
+    starts a new one or fills it. Returns 1 on an alarm."""
     alarm = 0
-    if row[RUN_COUNT] > 0.0 and time - row[RUN_LAST] > gap:
-        alarm = _close_run(row, delta, threshold, clip, memory, warmup)
-    row[RUN_SUM] += value_log - row[REFERENCE]
+    if row[RUN_COUNT] > 0.0 and time - row[RUN_LAST] > parameters[GAP]:
+        alarm = _close_run(row, parameters)
+    row[RUN_SUM] += excess
     row[RUN_COUNT] += 1.0
     row[RUN_LAST] = time
-    if row[RUN_COUNT] >= run_length and alarm == 0:
-        alarm = _close_run(row, delta, threshold, clip, memory, warmup)
+    if row[RUN_COUNT] >= parameters[RUN_LENGTH] and alarm == 0:
+        alarm = _close_run(row, parameters)
     return alarm
 
 
 @register_jitable
-def _close_run(row, delta, threshold, clip, memory, warmup):
-    excess = row[RUN_SUM] / row[RUN_COUNT]
-    runs = row[RUNS]
+def _close_run(row, parameters):
+    excess = min(row[RUN_SUM] / row[RUN_COUNT], parameters[CLIP])
     alarm = 0
-    if runs >= warmup:
-        cumsum = row[CUMSUM] + min(excess, clip) - delta
+    if row[RUNS] >= parameters[WARMUP]:
+        cumsum = row[CUMSUM] + excess - parameters[DELTA]
         row[CUMSUM] = cumsum
         # '<=' so the onset estimate is the end of the latest run at the minimum.
         if cumsum <= row[MINIMUM]:
             row[MINIMUM] = cumsum
             row[ONSET] = row[RUN_LAST]
-        elif cumsum - row[MINIMUM] > threshold:
+        elif cumsum - row[MINIMUM] > parameters[THRESHOLD]:
             alarm = 1
-    runs += 1.0
-    if runs > 1.0:
-        excess = min(max(excess, -clip), clip)
-    row[REFERENCE] += excess / min(runs, memory)
-    row[RUNS] = runs
+    row[RUNS] += 1.0
     row[RUN_SUM] = 0.0
     row[RUN_COUNT] = 0.0
     return alarm
 
 
 class RunDetectorBank:
-    """The nested network's change detectors, one row per tree node (a float array).
+    """The nested network's change detectors: a row per tree node plus, per node and
+    child subspace, a reference log error (arrays, so numba runs the same code).
 
     Designed for correlated streams: the reach task gives bursts of up to 40 samples from
     one pose sequence, and its inputs wander (covariate shift) while the function stays.
-    Three rules keep such streams from looking like change:
+    Every node on a sample's path is tested, with three rules against false alarms:
 
-    1. *Only the deepest node on a sample's path is tested* (the map that predicts there),
-       and only when the sample's subspace of that node already holds stored samples
-       (``NestedTree`` checks this, ``detector_trained`` of them): the map has been
-       trained there, so a large error is not extrapolation into new territory. Coarse
-       nodes' errors depend on where in their box the samples fall, not only on change.
-    2. *A run, not a sample, is one observation* (``run_update``): the mean log error
-       excess of a burst of consecutive evidence samples (each at most ``gap`` samples
-       after the previous, at most ``run_length``). Forty samples erring alike are one
-       piece of evidence, not forty. The reference is the running mean over runs (memory
-       ``memory`` runs), so one long burst at a hard spot hardly moves it either.
-    3. *Persistence*: Page-Hinkley on the runs, ``m = sum(min(excess, clip) - delta)``,
-       alarm when ``m - min(m) > threshold`` (nats: a change that multiplies the typical
-       error by k is found after about ``threshold / (log k - delta)`` runs), after
-       ``warmup`` runs. ``NestedTree`` turns an alarm into a chop of the node, or of an
-       ancestor when another of its child regions raised an alarm within ``window``
-       samples (a change seen in two separate regions is a change of the larger map).
+    1. *Matched reference*: a sample's log error ``g`` is compared with the node's own
+       running mean log error *in the same child subspace* (memory ``memory`` samples),
+       not with its average over the whole box: a coarse map errs more in some parts of
+       its box than in others, and samples moving there is no change. A subspace counts
+       only once it has seen ``trained`` samples (before that the map extrapolates there).
+    2. *Confirmed by the local map*: the evidence of node k is ``min(excess_k,
+       excess_deepest)``; the deepest node's map is fitted locally, so where its error
+       stays typical a coarse node's rise is covariate shift, not change. No evidence at
+       all where the deepest node's subspace is not yet trained.
+    3. *A run, not a sample, is one observation*: consecutive evidence samples of a node
+       (each at most ``gap`` samples after the previous, at most ``run_length``) are
+       averaged into one Page-Hinkley step, so forty samples of one burst erring alike
+       are one piece of evidence. ``m = sum(min(run excess, clip) - delta)`` over runs,
+       alarm when ``m - min(m) > threshold`` after ``warmup`` runs: a change that
+       multiplies the typical error by k is found after about ``threshold / (log k -
+       delta)`` runs. The estimated onset is the end of the run at the minimum of ``m``.
 
-    The estimated onset is the end of the run at the minimum of ``m``.
+    ``NestedTree`` chops the shallowest node on the path that raised an alarm.
 
     Args:
         delta: tolerated rise of a run's mean log error, nats.
         threshold: alarm level of the cumulative excess, nats.
-        clip: largest excess one run can contribute, nats.
-        memory: runs in the reference's running mean (older ones fade).
-        warmup: runs a detector only averages before it may raise an alarm.
+        clip: largest excess one run (and one sample, in the reference) contributes, nats.
+        memory: samples in a subspace's reference (older ones fade).
+        warmup: runs a detector only counts before it may raise an alarm.
         gap: largest spacing (samples) between consecutive samples of one run.
         run_length: most samples in one run.
-        window: samples within which a second alarm in a node's region escalates.
+        trained: samples a subspace must have seen before its errors are evidence.
+        n_subspaces: child subspaces per node (2^n).
     """
 
     def __init__(
@@ -165,44 +195,43 @@ class RunDetectorBank:
         threshold: float = 12.0,
         clip: float = 4.0,
         memory: int = 100,
-        warmup: int = 10,
+        warmup: int = 5,
         gap: int = 5,
         run_length: int = 40,
-        window: int = 2000,
+        trained: int = 3,
+        n_subspaces: int = 1,
     ):
-        self.delta = float(delta)
-        self.threshold = float(threshold)
-        self.clip = float(clip)
-        self.memory = float(memory)
-        self.warmup = float(warmup)
-        self.gap = float(gap)
-        self.run_length = float(run_length)
-        self.window = float(window)
-        self.state = np.zeros((0, ROW))
-
-    def parameters(self) -> tuple[float, ...]:
-        """Arguments of ``run_update`` after ``time``, in order."""
-        return (
-            self.gap,
-            self.run_length,
-            self.delta,
-            self.threshold,
-            self.clip,
-            self.memory,
-            self.warmup,
+        self.parameters = np.array(
+            [gap, run_length, delta, threshold, clip, memory, warmup, trained], dtype=float
         )
+        self.state = np.zeros((0, ROW))
+        self.reference = np.zeros((0, int(n_subspaces)))
+        self.seen = np.zeros((0, int(n_subspaces)))
 
     def reset(self, index: int, time: int) -> None:
         """Restart detector ``index`` as if created at sample ``time``."""
         if index >= len(self.state):
-            grown = np.zeros((max(index + 1, 2 * len(self.state), 8), ROW))
-            grown[: len(self.state)] = self.state
-            self.state = grown
-        reset_row(self.state[index], float(time))
+            size = max(index + 1, 2 * len(self.state), 8)
+            for name in ("state", "reference", "seen"):
+                old = getattr(self, name)
+                new = np.zeros((size, old.shape[1]))
+                new[: len(old)] = old
+                setattr(self, name, new)
+        reset_row(self.state[index], self.reference[index], self.seen[index], float(time))
 
-    def update(self, index: int, value: float, time: int) -> bool:
-        """Feed one error of node ``index``'s map; True when it raised an alarm."""
-        return run_update(self.state[index], value, float(time), *self.parameters()) == 1
+    def update(self, path, subspaces, errors, time: int) -> int:
+        """``path_update`` on lists; the position of the shallowest alarm or -1."""
+        return path_update(
+            self.state,
+            self.reference,
+            self.seen,
+            path,
+            subspaces,
+            errors,
+            len(path),
+            float(time),
+            self.parameters,
+        )
 
     def onset(self, index: int) -> int:
         """Estimated change onset of detector ``index``: the last sample time before it."""
@@ -210,7 +239,7 @@ class RunDetectorBank:
 
     def nbytes(self, n_rows: int) -> int:
         """Bytes of ``n_rows`` detectors' state."""
-        return n_rows * ROW * 8
+        return n_rows * 8 * (ROW + 2 * self.reference.shape[1])
 
 
 class PageHinkleyBank:

@@ -58,15 +58,14 @@ class NestedNetwork:
         max_samples: cap on stored samples (oldest evicted first).
         chop: enable chop-down.
         detector_delta, detector_threshold, detector_clip, detector_memory,
-        detector_warmup, detector_gap, detector_run, detector_window: the chop-down
-            detector (``learners.change_detection.RunDetectorBank``): Page-Hinkley on
-            the deepest node's log error where it was trained, one step per run of
-            consecutive samples (a burst, a trial). delta, threshold and clip in nats;
-            memory and warmup in runs; gap (largest spacing within a run), run (most
-            samples in a run) and window (a second alarm in a node's region within it
-            chops the node) in samples. detector_trained: stored samples the deepest
-            node's subspace must hold for a sample there to count as evidence (fewer:
-            the map extrapolates there, a large error is no sign of change).
+        detector_warmup, detector_gap, detector_run, detector_trained: the chop-down
+            detector per node (``learners.change_detection.RunDetectorBank``):
+            Page-Hinkley on runs of consecutive samples (a burst, a trial) of the log
+            error relative to the node's own history in the same subspace, confirmed
+            by the deepest node's. delta, threshold and clip in nats; memory (of the
+            references) in samples; warmup in runs; gap (largest spacing within a run)
+            and run (most samples in a run) in samples; trained: samples a subspace
+            must have seen before its errors count (fewer: the map extrapolates there).
         ff_hidden, ff_retrain_every, ff_maxiter, ff_max_train: feed-forward nodes' hidden
             units, samples between retrainings, CG iterations, and most recent samples a
             retraining uses.
@@ -97,11 +96,10 @@ class NestedNetwork:
         detector_threshold: float = 12.0,
         detector_clip: float = 4.0,
         detector_memory: int = 100,
-        detector_warmup: int = 10,
+        detector_warmup: int = 5,
         detector_gap: int = 5,
         detector_run: int = 40,
-        detector_window: int = 2000,
-        detector_trained: int = 1,
+        detector_trained: int = 3,
         ff_hidden: int = 5,
         ff_retrain_every: int = 25,
         ff_maxiter: int = 50,
@@ -125,7 +123,6 @@ class NestedNetwork:
         self.detector_warmup = detector_warmup
         self.detector_gap = detector_gap
         self.detector_run = detector_run
-        self.detector_window = detector_window
         self.detector_trained = detector_trained
         self.ff_hidden = ff_hidden
         self.ff_retrain_every = ff_retrain_every
@@ -181,7 +178,8 @@ class NestedNetwork:
                 warmup=self.detector_warmup,
                 gap=self.detector_gap,
                 run_length=self.detector_run,
-                window=self.detector_window,
+                trained=self.detector_trained,
+                n_subspaces=1 << n_inputs,
             )
         if self.core not in CORES:
             raise ValueError(f"core must be one of {CORES}, got {self.core!r}")
@@ -199,7 +197,6 @@ class NestedNetwork:
             min_samples_split=2 * (n_inputs + 1) if min_samples is None else min_samples,
             max_samples=self.max_samples,
             max_train=max_train,
-            detector_trained=self.detector_trained,
         )
 
     def _clipped(self, x) -> tuple[np.ndarray, bool]:

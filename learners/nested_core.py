@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.change_detection import run_update
+from learners.change_detection import RunDetectorBank, path_update
 from learners.jit import njit
 from learners.nested_tree import NestedTree
 
@@ -32,14 +32,13 @@ CHILD, GROUP, COUNT, NEEDED = 0, 1, 2, 3
 # Layout of ``floats``: low (n), width (n), high (n), these scalars, the outputs' running
 # mean (o) and sum of squared deviations (o).
 OUT_COUNT, ABS_THRESHOLD, REL_THRESHOLD, FORGETTING = 0, 1, 2, 3
-GAP = 4  # then run_length, delta, threshold, clip, memory, warmup
-N_SCALARS = 11
+N_SCALARS = 4
 # Status bits of the learn kernel (negative: bad input, nothing changed).
 CLIPPED, ALARM, SPLIT_CHECK = 1, 2, 4
 BAD_X, BAD_Y = -1, -2
-# ``ints`` = [n, o, D, cells, min_samples_split, has_detector, detector_trained,
+# ``ints`` = [n, o, D, cells, min_samples_split, has_detector,
 #             spread (cells entries), shifts (D + 1 entries)].
-HEADER = 7
+HEADER = 6
 
 
 def supported(n_inputs: int, max_depth: int) -> bool:
@@ -141,20 +140,38 @@ def predict_linear(x, ints, floats, nodes, model, path):
 
 
 @njit(cache=True)
-def learn_linear(x, y, xc, ints, floats, nodes, split_sum, model, detectors, path, errors, time):
+def learn_linear(
+    x,
+    y,
+    xc,
+    ints,
+    floats,
+    nodes,
+    split_sum,
+    model,
+    detectors,
+    references,
+    seen,
+    parameters,
+    path,
+    subspaces,
+    errors,
+    time,
+):
     """One sample's compiled path (NestedTree.learn up to the Python-side events).
 
-    Returns (status, bin key, path length): status bits CLIPPED, ALARM (the deepest
-    node's detector fired: chop), SPLIT_CHECK (its subspace is due a split check), or
-    BAD_X / BAD_Y with nothing changed.
+    Returns (status, bin key, path length, alarm position): status bits CLIPPED, ALARM
+    (the detector of the path node at the alarm position fired: chop it), SPLIT_CHECK
+    (the deepest node's subspace is due a split check), or BAD_X / BAD_Y with nothing
+    changed.
     """
     n, o, depth = ints[0], ints[1], ints[2]
     key, clipped = _clip_and_key(x, xc, ints, floats)
     if key < 0:
-        return BAD_X, 0, 0
+        return BAD_X, 0, 0, -1
     for j in range(o):
         if not np.isfinite(y[j]):
-            return BAD_Y, 0, 0
+            return BAD_Y, 0, 0, -1
     length = _path(key, ints, nodes, path)
     m = n + 1
     base = 3 * n
@@ -199,29 +216,29 @@ def learn_linear(x, y, xc, ints, floats, nodes, split_sum, model, detectors, pat
         mean += delta / count
         floats[base + N_SCALARS + k] = mean
         floats[base + N_SCALARS + o + k] += delta * (y[k] - mean)
-    deepest = path[length - 1]
-    index = 0
-    if length - 1 < depth:
-        index = (key >> ints[HEADER + ints[3] + length]) & ((1 << n) - 1)
-    trained = nodes[deepest, GROUP, index] >= ints[6]
+    mask, shifts = (1 << n) - 1, HEADER + ints[3]
+    for position in range(length):
+        subspaces[position] = (
+            0 if position == depth else (key >> ints[shifts + position + 1]) & mask
+        )
+    deepest, index = path[length - 1], subspaces[length - 1]
     nodes[deepest, GROUP, index] += 1  # the sample is stored in this subspace
     status = clipped
     error = errors[length - 1]
-    if trained and ints[5] == 1:
-        alarm = run_update(
-            detectors[deepest],
-            error,
+    if ints[5] == 1:
+        fired = path_update(
+            detectors,
+            references,
+            seen,
+            path,
+            subspaces,
+            errors,
+            length,
             float(time),
-            floats[base + GAP],
-            floats[base + GAP + 1],
-            floats[base + GAP + 2],
-            floats[base + GAP + 3],
-            floats[base + GAP + 4],
-            floats[base + GAP + 5],
-            floats[base + GAP + 6],
+            parameters,
         )
-        if alarm == 1:
-            return status | ALARM, key, length
+        if fired >= 0:
+            return status | ALARM, key, length, fired
     if length - 1 < depth:
         split_sum[deepest, index] += error
         nodes[deepest, COUNT, index] += 1
@@ -229,7 +246,7 @@ def learn_linear(x, y, xc, ints, floats, nodes, split_sum, model, detectors, pat
         if counted >= nodes[deepest, NEEDED, index]:
             if split_sum[deepest, index] > _threshold(floats, n, o) * counted:
                 status |= SPLIT_CHECK
-    return status, key, length
+    return status, key, length, -1
 
 
 class CompiledTree(NestedTree):
@@ -248,20 +265,20 @@ class CompiledTree(NestedTree):
         super().__init__(low, high, n_outputs, **kwargs)
         n, o, depth = self.n_inputs, self.n_outputs, self.max_depth
         has_detector = self.detectors is not None
-        trained = self.detector_trained
-        header = [n, o, depth, self._cells, self.min_samples_split, int(has_detector), trained]
+        header = [n, o, depth, self._cells, self.min_samples_split, int(has_detector)]
         self._ints = np.array([*header, *self._spread, *self._shifts], dtype=np.int64)
         scalars = np.zeros(N_SCALARS)
         scalars[ABS_THRESHOLD] = np.nan if self.split_threshold is None else self.split_threshold
         scalars[REL_THRESHOLD] = self.split_threshold_relative
         scalars[FORGETTING] = self.model.forgetting
-        if has_detector:
-            scalars[GAP : GAP + 7] = self.detectors.parameters()
         self._floats = np.concatenate([low, high - low, high, scalars, np.zeros(2 * o)])
         self._xc = np.zeros(n)
         self._path_buffer = np.zeros(depth + 1, dtype=np.int64)
         self._errors = np.zeros(depth + 1)
-        self._no_detectors = np.zeros((1, 12))
+        self._subspaces = np.zeros(depth + 1, dtype=np.int64)
+        if not has_detector:  # placeholders of the kernel's detector arguments
+            self._no_detectors = RunDetectorBank(n_subspaces=n_children)
+            self._no_detectors.reset(0, 0)
 
     @property
     def table_bytes(self) -> int:
@@ -279,8 +296,8 @@ class CompiledTree(NestedTree):
                 return BAD_X if not np.isfinite(x).all() else BAD_Y
             self._grow_samples()
         self.time += 1
-        detectors = self._no_detectors if self.detectors is None else self.detectors.state
-        status, key, length = learn_linear(
+        bank = self._no_detectors if self.detectors is None else self.detectors
+        status, key, length, fired = learn_linear(
             x,
             y,
             self._xc,
@@ -289,8 +306,12 @@ class CompiledTree(NestedTree):
             self._nodes,
             self._split_sum,
             self.model.state,
-            detectors,
+            bank.state,
+            bank.reference,
+            bank.seen,
+            bank.parameters,
             self._path_buffer,
+            self._subspaces,
             self._errors,
             self.time,
         )
@@ -300,7 +321,8 @@ class CompiledTree(NestedTree):
         deepest = int(self._path_buffer[length - 1])
         self._store_sample(self._xc, y, key, deepest)
         if status & ALARM:
-            self.chop(*self._escalate(deepest, key))
+            node = int(self._path_buffer[fired])
+            self.chop(node, self.detectors.onset(node))
         elif status & SPLIT_CHECK:
             self._consider_split(deepest, self.child_index(deepest, key))
         return status

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.change_detection import ALARM_INDEX, ALARM_ONSET, ALARM_TIME, RunDetectorBank
+from learners.change_detection import RunDetectorBank
 
 
 class NestedTree:
@@ -37,8 +37,6 @@ class NestedTree:
         min_samples_split: stored samples a subspace needs before it may split.
         max_samples: cap on stored samples.
         max_train: most recent samples a refit (feed-forward retraining) uses.
-        detector_trained: stored samples the deepest node's subspace needs before a
-            sample there counts as evidence of change (see ``RunDetectorBank``).
     """
 
     def __init__(
@@ -55,7 +53,6 @@ class NestedTree:
         min_samples_split,
         max_samples,
         max_train,
-        detector_trained=1,
     ):
         self.low, self.high = low, high
         self.n_inputs, self.n_outputs = len(low), int(n_outputs)
@@ -67,7 +64,6 @@ class NestedTree:
         self.min_samples_split = int(min_samples_split)
         self.max_samples = int(max_samples)
         self.max_train = int(max_train)
-        self.detector_trained = int(detector_trained)
         n, depth = self.n_inputs, self.max_depth
         self._cells = 1 << depth
         self._low, self._width = low.tolist(), (high - low).tolist()
@@ -178,42 +174,19 @@ class NestedTree:
         errors = squared_errors.tolist()
         self._track_outputs(y.tolist())
         deepest = nodes[-1]
-        index = self.child_index(deepest, bin_key)
-        # Evidence only where the map was trained (see RunDetectorBank, rule 1).
-        trained = self._group_size(deepest, index) >= self.detector_trained
         self._store(x, y, bin_key, deepest)
-        if (
-            trained
-            and self.detectors is not None
-            and self.detectors.update(deepest, errors[-1], self.time)
-        ):
-            self.chop(*self._escalate(deepest, bin_key))
-            return
+        if self.detectors is not None:
+            subspaces = [self.child_index(node, bin_key) for node in nodes]
+            fired = self.detectors.update(nodes, subspaces, errors, self.time)
+            if fired >= 0:
+                # The shallowest alarm: its subtree holds every deeper one.
+                node = nodes[fired]
+                self.chop(node, self.detectors.onset(node))
+                return
         for node in due:
             self.model.fit(node, *self._node_samples(node, self.max_train))
         if self.depth[deepest] < self.max_depth:
-            self._count_error(deepest, index, errors[-1])
-
-    def _escalate(self, node: int, bin_key: int) -> tuple[int, int]:
-        """(node to chop, onset) for an alarm of ``node``: an ancestor whose other child
-        region alarmed within the detectors' window takes over (the change is wider than
-        one region), with the earlier onset; every ancestor above records the alarm."""
-        bank = self.detectors
-        target, onset = node, bank.onset(node)
-        while self.parent[target] >= 0:
-            parent = self.parent[target]
-            row = bank.state[parent]
-            recent = self.time - row[ALARM_TIME] <= bank.window
-            if not (recent and row[ALARM_INDEX] != self.child_index(parent, bin_key)):
-                break
-            target, onset = parent, min(onset, int(row[ALARM_ONSET]))
-        ancestor = target
-        while self.parent[ancestor] >= 0:
-            ancestor = self.parent[ancestor]
-            row = bank.state[ancestor]
-            row[ALARM_TIME], row[ALARM_ONSET] = self.time, onset
-            row[ALARM_INDEX] = self.child_index(ancestor, bin_key)
-        return target, onset
+            self._count_error(deepest, self.child_index(deepest, bin_key), errors[-1])
 
     def _track_outputs(self, ys: list[float]) -> None:
         self._output_count += 1
