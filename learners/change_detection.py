@@ -83,22 +83,24 @@ def path_update(rows, reference, seen, path, subspaces, errors, length, time, pa
     raised an alarm, or -1. See ``RunDetectorBank`` for the rules.
     """
     clip, memory, trained = parameters[CLIP], parameters[MEMORY], parameters[TRAINED]
-    deep_node, deep_index = path[length - 1], subspaces[length - 1]
-    deep_trained = seen[deep_node, deep_index] >= trained
-    deep_excess = (
-        _log_error(errors[length - 1], reference[deep_node, deep_index])
-        - (reference[deep_node, deep_index])
-    )
+    # The local map: the deepest node on the path whose subspace here is trained.
+    local = length - 1
+    while local >= 0 and seen[path[local], subspaces[local]] < trained:
+        local -= 1
+    local_excess = 0.0
+    if local >= 0:
+        node, index = path[local], subspaces[local]
+        local_excess = _log_error(errors[local], reference[node, index]) - reference[node, index]
     first = -1
     for position in range(length):
         node, index = path[position], subspaces[position]
         count, mean = seen[node, index], reference[node, index]
         value_log = _log_error(errors[position], mean)
         excess = value_log - mean
-        if deep_trained and count >= trained:
+        if position <= local:
             # Evidence only as strong as the local map's: a coarse node's error that rises
-            # where the deepest map's does not is covariate shift, not change.
-            alarm = _run_step(rows[node], min(excess, deep_excess), time, parameters)
+            # where the local map's does not is covariate shift, not change.
+            alarm = _run_step(rows[node], min(excess, local_excess), time, parameters)
             if alarm == 1 and first < 0:
                 first = position
         count += 1.0
@@ -163,9 +165,10 @@ class RunDetectorBank:
        its box than in others, and samples moving there is no change. A subspace counts
        only once it has seen ``trained`` samples (before that the map extrapolates there).
     2. *Confirmed by the local map*: the evidence of node k is ``min(excess_k,
-       excess_deepest)``; the deepest node's map is fitted locally, so where its error
-       stays typical a coarse node's rise is covariate shift, not change. No evidence at
-       all where the deepest node's subspace is not yet trained.
+       excess_local)``, where the local node is the deepest on the path whose subspace
+       there is trained; its map is fitted locally, so where its error stays typical a
+       coarse node's rise is covariate shift, not change. Nodes deeper than the local
+       one (not trained there) give no evidence.
     3. *A run, not a sample, is one observation*: consecutive evidence samples of a node
        (each at most ``gap`` samples after the previous, at most ``run_length``) are
        averaged into one Page-Hinkley step, so forty samples of one burst erring alike
