@@ -1,17 +1,24 @@
-"""numba's ``njit`` with an on-disk cache that works from a read-only checkout too.
+"""numba's ``njit`` with an on-disk cache that is never stale and works read-only too.
 
-``cache=True`` makes numba write the compiled machine code next to the source file
-(``__pycache__``) and load it in later processes. When that directory is not writable (an
-installed package, a read-only CI checkout) and ``NUMBA_CACHE_DIR`` is unset, this module
-points numba at a per-user temporary directory instead, before numba is imported; if even
-that fails numba compiles in memory on every run (slower start, same results).
+``cache=True`` makes numba write compiled machine code to disk and load it in later
+processes. numba keys a cached kernel on its own source file only, not on the files of
+the functions it calls (the detector of ``learners.change_detection`` is compiled into the
+nested network's kernels), so an edit there would load stale code. This module therefore
+points numba, before it is imported, at a cache directory named by a hash of every source
+file that goes into a kernel: ``learners/__pycache__/numba-<hash>`` when writable, else a
+per-user temporary directory, under ``NUMBA_CACHE_DIR`` when that is set. If none is
+writable numba compiles in memory on every run (slower start, same results).
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from pathlib import Path
+
+#: Source files compiled into kernels (their hash names the cache directory).
+KERNEL_SOURCES = ("jit.py", "change_detection.py", "nested_core.py", "kohonen_core.py")
 
 
 def _writable(directory: Path) -> bool:
@@ -26,12 +33,22 @@ def _writable(directory: Path) -> bool:
 
 
 def _choose_cache_dir() -> None:
-    if os.environ.get("NUMBA_CACHE_DIR") or _writable(Path(__file__).parent / "__pycache__"):
-        return
+    here = Path(__file__).parent
+    digest = hashlib.sha256()
+    for name in KERNEL_SOURCES:
+        digest.update((here / name).read_bytes())
+    leaf = f"numba-{digest.hexdigest()[:16]}"
     user = os.getuid() if hasattr(os, "getuid") else "user"
-    fallback = Path(tempfile.gettempdir()) / f"oscar-testbed-numba-{user}"
-    if _writable(fallback):
-        os.environ["NUMBA_CACHE_DIR"] = str(fallback)
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    candidates = [Path(given) / leaf] if given else []
+    candidates += [
+        here / "__pycache__" / leaf,
+        Path(tempfile.gettempdir()) / f"oscar-{user}" / leaf,
+    ]
+    for directory in candidates:
+        if _writable(directory):
+            os.environ["NUMBA_CACHE_DIR"] = str(directory)
+            return
 
 
 _choose_cache_dir()
