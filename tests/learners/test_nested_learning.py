@@ -232,3 +232,133 @@ def test_page_hinkley_river_interface():
     assert 1995 <= detector.onset <= 2001  # the change point, in updates
     with pytest.raises(AttributeError):
         detector.drift_detected = False  # read-only
+
+
+# -- the detector on correlated streams (issue 13) ---------------------------------------
+
+
+def correlated_inputs(kind: str, count: int, rng) -> np.ndarray:
+    """i.i.d. uniform; bursts of 40 around one uniform point (spread 0.05: the shape of
+    the reach task's trials); or bursts whose centre wanders (covariate shift)."""
+    if kind == "iid":
+        return rng.uniform(LOW, HIGH, (count, 5))
+    bursts = count // 40 + 1
+    if kind == "bursts":
+        centres = rng.uniform(LOW, HIGH, (bursts, 5))
+    else:  # a reflected random walk of the burst centre, 0.13 per burst
+        centres = np.empty((bursts, 5))
+        point = rng.uniform(LOW, HIGH)
+        for i, step in enumerate(0.13 * rng.normal(size=(bursts, 5))):
+            point = point + step
+            point = np.where(point > 1, 2 - point, point)
+            point = np.where(point < -1, -2 - point, point)
+            centres[i] = point
+    points = np.repeat(centres, 40, axis=0)[:count]
+    return np.clip(points + 0.05 * rng.normal(size=(count, 5)), LOW, HIGH)
+
+
+@pytest.mark.parametrize("kind", ["iid", "bursts", "wander"])
+def test_nested_stationary_correlated_streams_do_not_chop(kind):
+    """50k samples of a fixed function: at most one chop and never the root, whether the
+    inputs are i.i.d., bursty or wandering (before issue 13: 15-16 chops on bursts, 2-4
+    at the root; root chops on wandering inputs)."""
+    rng = np.random.default_rng(11)
+    x = correlated_inputs(kind, 50_000, rng)
+    y = smooth(x) + 0.01 * rng.normal(size=(len(x), 3))
+    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0)
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    assert len(net.events) <= 1
+    assert all(event["depth"] > 0 for event in net.events)
+    assert net.stats()["n_splits"] > 100  # it grew: the stream is not trivial
+
+
+BUMP_CENTRE = np.full(5, 0.5)
+
+
+def bump(x: np.ndarray) -> np.ndarray:
+    """The local change: a Gaussian bump (height 1.5, width 0.35) on every output."""
+    return (
+        1.5
+        * np.exp(-np.sum((x - BUMP_CENTRE) ** 2, axis=1) / (2 * 0.35**2))[:, None]
+        * (np.ones(3))
+    )
+
+
+def test_nested_local_change_chops_only_there_and_recovers():
+    n_before, n_after, window = 20_000, 20_000, 1000
+    rng = np.random.default_rng(0)
+    x = rng.uniform(LOW, HIGH, (n_before + n_after, 5))
+    y = smooth(x) + 0.01 * rng.normal(size=(len(x), 3))
+    y[n_before:] += bump(x[n_before:])
+    near = np.clip(BUMP_CENTRE + rng.uniform(-0.3, 0.3, (300, 5)), LOW, HIGH)
+    far = rng.uniform(-1, -0.2, (300, 5))  # >= 1.5 from the bump's centre
+
+    def near_mse(net):
+        prediction = np.array([net.predict_one(p) for p in near])
+        return np.mean(np.sum((prediction - smooth(near) - bump(near)) ** 2, 1))
+
+    # The yardstick: a network that only ever saw the new function (20k samples).
+    fresh = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0)
+    for xi in rng.uniform(LOW, HIGH, (n_before, 5)):
+        fresh.learn_one(xi, smooth(xi[None])[0] + bump(xi[None])[0])
+    target = 2 * near_mse(fresh)
+    nets = {
+        chop: NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, chop=chop)
+        for chop in (True, False)
+    }
+    chopped_boxes = []
+    tree = nets[True].tree
+    original_chop = tree.chop
+
+    def recording_chop(node, onset):
+        chopped_boxes.append(tree.box(node))
+        return original_chop(node, onset)
+
+    tree.chop = recording_chop
+    recovered = {}
+    for start in range(0, n_before + n_after, window):
+        for chop, net in nets.items():
+            for xi, yi in zip(x[start : start + window], y[start : start + window], strict=True):
+                net.learn_one(xi, yi)
+            if start >= n_before and chop not in recovered and near_mse(net) <= target:
+                recovered[chop] = start + window - n_before
+    assert chopped_boxes and all(event["sample"] > n_before for event in nets[True].events)
+    for low, high in chopped_boxes:  # where the bump is above a tenth of its height
+        distance = np.linalg.norm(np.maximum(0, np.maximum(low - BUMP_CENTRE, BUMP_CENTRE - high)))
+        assert distance <= 0.75
+    far_predictions = [[net.predict_one(p) for p in far] for net in nets.values()]
+    assert np.array_equal(*far_predictions)  # far regions untouched, bit for bit
+    assert True in recovered
+    assert recovered[True] < recovered.get(False, np.inf)
+
+
+def test_nested_chop_event_onset_and_dropped_samples():
+    """An automatic chop's ``onset`` is the estimated change point, and ``samples_dropped``
+    counts exactly the chopped region's stored samples learned at or before it."""
+    rng = np.random.default_rng(12)
+    low, high = -np.ones(2), np.ones(2)
+    x = rng.uniform(low, high, (4000, 2))
+    y = np.sin(3 * x[:, :1]) * x[:, 1:]
+    y[2000:] = 1.0 - y[2000:]
+    net = NestedNetwork(low=low, high=high, n_outputs=1, seed=0)
+    checked = 0
+    for xi, yi in zip(x, y, strict=True):
+        before = pickle.loads(pickle.dumps(net))
+        net.learn_one(xi, yi)
+        if len(net.events) > len(before.events):
+            event = net.events[-1]
+            assert event["sample"] == net.tree.time and 2000 <= event["onset"] < event["sample"]
+            tree = before.tree
+            node = tree.path(tree.bin_key(xi.tolist()))[event["depth"]]
+            region = [*tree.subtree(node), node]
+            times = [
+                tree.sample_time[s]
+                for n in region
+                for group in tree.groups[n].values()
+                for b in group
+                for s in tree.bins[b]
+            ]
+            assert event["samples_dropped"] == sum(t <= event["onset"] for t in times)
+            checked += 1
+    assert checked >= 1

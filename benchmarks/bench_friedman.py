@@ -1,0 +1,84 @@
+"""Gradual and abrupt drift: prequential MAE on River's FriedmanDrift streams.
+
+The three drift types of ``river.datasets.synth.FriedmanDrift`` (10 inputs in [0, 1], one
+output; only the first five inputs matter): global-local-abrupt ("lea", three local
+changes), global-recurring-abrupt ("gra", a global change and its reversal) and
+global-and-slow-gradual ("gsg", gradual changes over a transition window). For each,
+30,000 samples; every learner predicts each sample before learning it (prequential MAE).
+Learners, same run: the nested network with its defaults, the nested network with
+``chop=False, forgetting=1.0`` (no adaptation but growth), and River's
+HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's budget: nested's MAE
+at most HATR's on all three).
+
+Usage: python benchmarks/bench_friedman.py [--quick] [--seed N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from learners.nested import NestedNetwork
+
+SAMPLES = 30_000
+# Change points in samples (River's defaults are for 150k-sample streams).
+POSITIONS = {"lea": (10_000, 20_000, 25_000), "gra": (10_000, 20_000), "gsg": (10_000, 20_000)}
+TRANSITION = 5_000
+
+
+def friedman(drift: str, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    from river.datasets import synth
+
+    positions = tuple(int(p * count / SAMPLES) for p in POSITIONS[drift])
+    data = synth.FriedmanDrift(
+        drift_type=drift, position=positions, transition_window=TRANSITION, seed=seed
+    )
+    rows = list(data.take(count))
+    x = np.array([[row[0][k] for k in range(10)] for row in rows])
+    return x, np.array([[row[1]] for row in rows])
+
+
+def nested_mae(x, y, **hyperparameters) -> float:
+    net = NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, **hyperparameters)
+    total = 0.0
+    for xi, yi in zip(x, y, strict=True):
+        total += abs(net.predict_one(xi)[0] - yi[0])
+        net.learn_one(xi, yi)
+    return total / len(x)
+
+
+def hatr_mae(x, y, seed: int) -> float:
+    from river.tree import HoeffdingAdaptiveTreeRegressor
+
+    model = HoeffdingAdaptiveTreeRegressor(seed=seed)
+    total = 0.0
+    for xi, yi in zip(x, y, strict=True):
+        features = dict(enumerate(xi.tolist()))
+        total += abs((model.predict_one(features) or 0.0) - yi[0])
+        model.learn_one(features, float(yi[0]))
+    return total / len(x)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--quick", action="store_true", help="6,000 samples per stream")
+    parser.add_argument("--seed", type=int, default=42)
+    arguments = parser.parse_args()
+    count = 6_000 if arguments.quick else SAMPLES
+    print(f"FriedmanDrift, {count} samples, seed {arguments.seed}: prequential MAE")
+    print(f"{'drift':>6} {'nested':>8} {'static':>8} {'HATR':>8}   nested <= HATR")
+    for drift in ("lea", "gra", "gsg"):
+        start = time.process_time()
+        x, y = friedman(drift, count, arguments.seed)
+        nested = nested_mae(x, y)
+        static = nested_mae(x, y, chop=False, forgetting=1.0)
+        hatr = hatr_mae(x, y, arguments.seed)
+        seconds = time.process_time() - start
+        verdict = "yes" if nested <= hatr else "NO"
+        print(f"{drift:>6} {nested:8.3f} {static:8.3f} {hatr:8.3f}   {verdict}  ({seconds:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
