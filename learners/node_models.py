@@ -113,16 +113,21 @@ class LinearNodes(_NodeArrays):
         self.state[node, self._covariance] = (self.prior_variance * np.eye(m)).ravel()
 
     def fit(self, node: int, inputs: np.ndarray, outputs: np.ndarray) -> None:
-        """Batch update of ``node`` from its current state on samples (rows), exactly the
-        RLS result of learning them one by one without forgetting."""
+        """Batch update of ``node`` from its current state on samples (rows, oldest first),
+        exactly the RLS result of learning them one by one, forgetting included: with
+        ``k`` samples and factor ``f`` the prior precision is weighted ``f^k`` and sample
+        ``i`` (1-based) ``f^(k - i)``."""
         if len(inputs) == 0:
             return
         phi = np.hstack([self._local(node, inputs), np.ones((len(inputs), 1))])
         prior_weights = self.weights(node)
-        precision = np.linalg.inv(self.covariance(node)) + phi.T @ phi
-        covariance = np.linalg.inv(precision)
+        count = len(inputs)
+        age = self.forgetting ** np.arange(count - 1, -1, -1, dtype=np.float64)
+        weighted = phi * age[:, None]
+        prior = np.linalg.inv(self.covariance(node)) * self.forgetting**count
+        covariance = np.linalg.inv(prior + weighted.T @ phi)
         residual = outputs - phi @ prior_weights.T
-        weights = prior_weights + (covariance @ (phi.T @ residual)).T
+        weights = prior_weights + (covariance @ (weighted.T @ residual)).T
         self.state[node, self._weights] = weights.ravel()
         self.state[node, self._covariance] = (0.5 * (covariance + covariance.T)).ravel()
 

@@ -201,3 +201,31 @@ def test_numba_cache_dir_falls_back_when_not_writable(monkeypatch, tmp_path):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
     jit._choose_cache_dir()
     assert jit.os.environ["NUMBA_CACHE_DIR"].startswith(str(tmp_path / "cache"))
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    st.integers(1, 4),
+    st.integers(1, 3),
+    st.integers(1, 80),
+    st.sampled_from([1.0, 0.99, 0.9]),
+    st.integers(0, 2**32 - 1),
+)
+def test_linear_fit_equals_sequential_rls_with_forgetting(n_inputs, n_outputs, count, f, seed):
+    """LinearNodes.fit (batch refits at split and chop) is the running RLS's result."""
+    from learners.node_models import LinearNodes
+
+    rng = np.random.default_rng(seed)
+    models = [LinearNodes(n_inputs, n_outputs, prior_variance=10.0, forgetting=f) for _ in "ab"]
+    for model in models:
+        model.init_node(0, -1, np.zeros(n_inputs), np.ones(n_inputs))
+        model.state[0, model._weights] = 0.3  # a non-zero starting map
+    x = rng.uniform(-1, 1, (count, n_inputs))
+    y = x @ rng.normal(size=(n_inputs, n_outputs)) + 0.1 * rng.normal(size=(count, n_outputs))
+    for xi, yi in zip(x, y, strict=True):
+        models[0].learn_path([0], xi, yi)
+    models[1].fit(0, x, y)
+    np.testing.assert_allclose(models[1].weights(0), models[0].weights(0), rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(
+        models[1].covariance(0), models[0].covariance(0), rtol=1e-8, atol=1e-8
+    )
