@@ -71,7 +71,12 @@ class LinearNodes(_NodeArrays):
     Args:
         prior_variance: prior variance of each parameter (in output units, per unit of
             local coordinate); the batch equivalent is ridge regression towards the prior
-            map with penalty ``1 / prior_variance``.
+            map with penalty ``1 / prior_variance``. Measured (issue 13; 20k samples of a
+            5-D function with outputs of order 1 and noise 0.1, test MSE): 100 -> 0.0177,
+            10 -> 0.0168, 1 -> 0.0124. The default stays 100 because the prior is in output
+            units: 1 is strong shrinkage for outputs of larger scale (pixels, millimetres)
+            and slows every new child's departure from its parent's map; a prior relative
+            to the output variance would be the scale-free choice (not done).
         forgetting: RLS forgetting factor in (0, 1]; 1 = no forgetting (the chop-down
             handles change).
     """
