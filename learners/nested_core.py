@@ -166,12 +166,13 @@ def learn_linear(
     changed.
     """
     n, o, depth = ints[0], ints[1], ints[2]
-    key, clipped = _clip_and_key(x, xc, ints, floats)
-    if key < 0:
-        return BAD_X, 0, 0, -1
+    for k in range(n):  # every check before any write: bad input changes nothing
+        if not np.isfinite(x[k]):
+            return BAD_X, 0, 0, -1
     for j in range(o):
         if not np.isfinite(y[j]):
             return BAD_Y, 0, 0, -1
+    key, clipped = _clip_and_key(x, xc, ints, floats)
     length = _path(key, ints, nodes, path)
     m = n + 1
     base = 3 * n
