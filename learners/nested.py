@@ -28,7 +28,7 @@ import numpy as np
 
 from learners.base import check_box, check_vector
 from learners.change_detection import RunDetectorBank
-from learners.nested_core import BAD_X, CLIPPED, CompiledTree, supported
+from learners.nested_core import BAD_X, CLIPPED, CompiledLinearNodes, CompiledTree, supported
 from learners.nested_tree import NestedTree
 from learners.node_models import FeedForwardNodes, LinearNodes
 from learners.registry import register
@@ -151,8 +151,11 @@ class NestedNetwork:
             raise ValueError(f"max_depth must be in [0, 64], got {self.max_depth}")
         depth = int(self.max_depth)
         kind = self.node_model or self.default_node_model
+        if self.core not in CORES:
+            raise ValueError(f"core must be one of {CORES}, got {self.core!r}")
+        compiled = self.core == "compiled" and kind == "linear" and supported(n_inputs, depth)
         if kind == "linear":
-            model = LinearNodes(
+            model = (CompiledLinearNodes if compiled else LinearNodes)(
                 n_inputs, n_outputs, prior_variance=self.prior_variance, forgetting=self.forgetting
             )
             max_train = self.max_samples
@@ -181,9 +184,6 @@ class NestedNetwork:
                 trained=self.detector_trained,
                 n_subspaces=1 << n_inputs,
             )
-        if self.core not in CORES:
-            raise ValueError(f"core must be one of {CORES}, got {self.core!r}")
-        compiled = self.core == "compiled" and kind == "linear" and supported(n_inputs, depth)
         min_samples = self.min_samples_split
         return (CompiledTree if compiled else NestedTree)(
             low,

@@ -22,6 +22,7 @@ import numpy as np
 from learners.change_detection import RunDetectorBank, path_update
 from learners.jit import njit
 from learners.nested_tree import NestedTree
+from learners.node_models import LinearNodes
 
 #: Largest 2^n the per-node tables allow, and most bits of a bin key.
 MAX_CHILDREN = 1024
@@ -125,18 +126,23 @@ def predict_linear(x, ints, floats, nodes, model, path):
     n, o = ints[0], ints[1]
     xc = np.empty(n)
     key, clipped = _clip_and_key(x, xc, ints, floats)
-    prediction = np.zeros(o)
     if key < 0:
-        return BAD_X, prediction
+        return BAD_X, np.zeros(o)
     node = path[_path(key, ints, nodes, path) - 1]
-    row = model[node]
+    return clipped, node_predict(model[node], xc, n, o)
+
+
+@njit(cache=True)
+def node_predict(row, xc, n, o):
+    """One linear node's prediction at ``xc`` (``LinearNodes.predict``, summed in order)."""
+    prediction = np.zeros(o)
     m = n + 1
     for j in range(o):
         total = 0.0
         for k in range(n):
             total += row[2 * n + j * m + k] * ((xc[k] - row[k]) / row[n + k])
         prediction[j] = total + row[2 * n + j * m + n]
-    return clipped, prediction
+    return prediction
 
 
 @njit(cache=True)
@@ -248,6 +254,15 @@ def learn_linear(
             if split_sum[deepest, index] > _threshold(floats, n, o) * counted:
                 status |= SPLIT_CHECK
     return status, key, length, -1
+
+
+class CompiledLinearNodes(LinearNodes):
+    """``LinearNodes`` whose single-point prediction is the compiled kernel's, so that a
+    compiled network's prediction equals its deepest node's map bit for bit."""
+
+    def predict(self, node: int, x: np.ndarray) -> np.ndarray:
+        point = np.asarray(x, dtype=np.float64)
+        return node_predict(self.state[node], point, self.n_inputs, self.n_outputs)
 
 
 class CompiledTree(NestedTree):
