@@ -1,31 +1,64 @@
 """testbed: run scenario suites on the OSCAR-6 plant and write adaptation reports.
 
-Subcommands: run, report, validate, list, show. Exit codes: 0 success, 1 some cell failed,
-2 user error (bad file or argument), 130 interrupted (finished cells are kept).
+Subcommands: run, report, validate, list, show. Exit codes: 0 all done, 1 some cell failed,
+2 user or environment error (a one-line message names the file or address), 3 internal
+error (a bug: the traceback is shown), 130 interrupted (finished cells are kept).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 
-USER_ERROR = 2
+EXIT_OK = 0
+EXIT_CELL_FAILED = 1
+EXIT_USER_ERROR = 2
+EXIT_INTERNAL_ERROR = 3
+EXIT_INTERRUPTED = 130
 
 
-def _load_or_fail(reference: str):
-    from scenarios import SuiteError, load_suite
+class UserError(Exception):
+    """A user or environment error: its message is printed as one line and testbed exits 2."""
+
+
+def _user_error_types() -> tuple[type[BaseException], ...]:
+    """Exceptions that mean the user's input or environment is wrong, not testbed."""
+    from reports.load import ReportError
+    from scenarios import SuiteError
+    from testbed.scheduler import SchedulerError
+    from testbed.store import StoreError
+
+    return (UserError, SuiteError, ReportError, StoreError, SchedulerError)
+
+
+def describe_os_error(error: OSError) -> str:
+    """One line for an operating-system error, naming the file."""
+    from testbed.store import is_disk_full
+
+    where = f"{error.filename}: " if error.filename else ""
+    text = f"{where}{error.strerror or error}"
+    if is_disk_full(error):
+        text += (
+            " (the disk or the file-size limit is full; every cell stored so far is intact: "
+            "free space and run again to resume)"
+        )
+    return text
+
+
+def _load_suite(reference: str):
+    from scenarios import load_suite
 
     try:
         return load_suite(reference)
-    except SuiteError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return None
+    except UnicodeDecodeError as error:
+        raise UserError(
+            f"{reference}: not UTF-8 text ({error.reason} at byte {error.start})"
+        ) from None
 
 
 def _cmd_validate(args) -> int:
-    suite = _load_or_fail(args.suite)
-    if suite is None:
-        return USER_ERROR
+    suite = _load_suite(args.suite)
     print(f"{args.suite}: valid suite {suite.name!r} ({suite.describe_size()})")
     return 0
 
@@ -43,44 +76,51 @@ def _cmd_list(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from reports import ReportError, build_report
+    from reports import build_report
 
-    try:
-        path = build_report(args.results)
-    except ReportError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return USER_ERROR
+    path = build_report(args.results)
     print(f"report: {path}")
     return 0
+
+
+def _check_run_options(args) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise UserError("--workers must be >= 1")
+    for name in ("cell_timeout", "connect_timeout"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise UserError(f"--{name.replace('_', '-')} must be > 0 seconds")
+    if args.cell_timeout is not None and (args.in_process or args.scheduler):
+        raise UserError(
+            "--cell-timeout needs local worker processes (not --in-process or --scheduler): "
+            "a cell running in this process or on a Dask worker cannot be stopped"
+        )
 
 
 def _cmd_run(args) -> int:
     from testbed.runner import run_suite
 
-    suite = _load_or_fail(args.suite)
-    if suite is None:
-        return USER_ERROR
-    if args.workers is not None and args.workers < 1:
-        print("error: --workers must be >= 1", file=sys.stderr)
-        return USER_ERROR
+    suite = _load_suite(args.suite)
+    _check_run_options(args)
     out = args.out or f"results/{suite.name}"
     camera = "fast" if args.fast_camera else None
     if not args.quiet:
         print(f"suite {suite.name}: {suite.describe_size()}; results in {out}")
-    summary = run_suite(suite, out, workers=args.workers, scheduler=args.scheduler,
-                        force=args.force, quiet=args.quiet, camera=camera)  # fmt: skip
+    summary = run_suite(
+        suite, out, workers=args.workers, scheduler=args.scheduler, force=args.force,
+        quiet=args.quiet, camera=camera, in_process=args.in_process,
+        cell_timeout=args.cell_timeout, connect_timeout=args.connect_timeout,
+    )  # fmt: skip
     print(f"{len(summary.computed)} cells computed, {len(summary.skipped)} already stored, "
           f"{len(summary.failed)} failed; results: {out}")  # fmt: skip
     for cell in summary.failed:
-        print(f"  failed: {cell} (traceback in {out}/failures/{cell}.json)", file=sys.stderr)
+        print(f"  failed: {cell} (details in {out}/failures/{cell}.json)", file=sys.stderr)
     if summary.interrupted:
         print("interrupted: finished cells are stored; run again to resume", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     if not args.no_report:
-        code = _cmd_report(argparse.Namespace(results=out))
-        if code:
-            return code
-    return 1 if summary.failed else 0
+        _cmd_report(argparse.Namespace(results=out))
+    return EXIT_CELL_FAILED if summary.failed else EXIT_OK
 
 
 def _cmd_show(args) -> int:
@@ -91,16 +131,12 @@ def _cmd_show(args) -> int:
 
     params = NOMINAL
     if args.suite is not None:
-        suite = _load_or_fail(args.suite)
-        if suite is None:
-            return USER_ERROR
+        suite = _load_suite(args.suite)
         scenarios = {scenario.name: scenario for scenario in suite.scenarios}
         if args.scenario not in scenarios:
-            print(f"error: --scenario must be one of {sorted(scenarios)}", file=sys.stderr)
-            return USER_ERROR
+            raise UserError(f"--scenario must be one of {sorted(scenarios)}")
         if not 0 <= args.trial < suite.trials:
-            print(f"error: --trial must be in [0, {suite.trials})", file=sys.stderr)
-            return USER_ERROR
+            raise UserError(f"--trial must be in [0, {suite.trials})")
         sequence = scenarios[args.scenario].parameters(args.trial + 1, suite.scenario_seed(0))
         params = sequence[args.trial]
     joints = None if args.q is None else np.radians(args.q)
@@ -112,21 +148,36 @@ def _cmd_show(args) -> int:
     try:
         paths = write_show_images(args.out, joint_positions=joints, params=params, target=target)
     except ValueError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return USER_ERROR
+        raise UserError(str(error)) from None
     for name, path in paths.items():
         print(f"{name}: {path}")
     return 0
 
 
+def _common_options() -> argparse.ArgumentParser:
+    """Options every subcommand takes (pass as ``parents=[...]`` to ``add_parser``)."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--debug",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="show the traceback of user and environment errors too",
+    )
+    return common
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="testbed", description=__doc__)
+    common = _common_options()
+    parser = argparse.ArgumentParser(prog="testbed", description=__doc__, parents=[common])
     commands = parser.add_subparsers(dest="command", required=True)
 
-    run = commands.add_parser("run", help="run a suite's cells and build its report")
+    def add_command(name: str, **kwargs) -> argparse.ArgumentParser:
+        return commands.add_parser(name, parents=[common], **kwargs)
+
+    run = add_command("run", help="run a suite's cells and build its report")
     run.add_argument("suite", help="suite YAML file or shipped suite name (see `testbed list`)")
     run.add_argument("--out", help="results directory (default: results/<suite name>)")
-    run.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    run.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
     run.add_argument(
         "--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786 (dask extra)"
     )
@@ -135,12 +186,25 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="analytic pinhole camera instead of rendering (~10x cheaper per step)",
     )
+    run.add_argument(
+        "--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+        help="seconds the scheduler has to answer a handshake (default 10)",
+    )  # fmt: skip
+    run.add_argument(
+        "--in-process", action="store_true",
+        help="run cells in this process, not in child processes (debuggers; a learner that "
+        "exits or crashes then ends the run)",
+    )  # fmt: skip
+    run.add_argument(
+        "--cell-timeout", type=float, metavar="SECONDS",
+        help="fail a cell still running after this many seconds (local workers only)",
+    )  # fmt: skip
     run.add_argument("--force", action="store_true", help="recompute cells already stored")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
     run.add_argument("--no-report", action="store_true", help="do not build the report")
     run.set_defaults(handler=_cmd_run)
 
-    show = commands.add_parser("show", help="write the wrist image and a side view as PNG")
+    show = add_command("show", help="write the wrist image and a side view as PNG")
     show.add_argument("--out", default="show", help="output directory (default: show/)")
     show.add_argument(
         "--q", type=float, nargs=3, metavar=("T1", "T2", "T3"),
@@ -155,25 +219,46 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--trial", type=int, default=0, help="... at this trial (default 0)")
     show.set_defaults(handler=_cmd_show)
 
-    validate = commands.add_parser("validate", help="check a suite file; exit 0 or 2")
+    validate = add_command("validate", help="check a suite file; exit 0 or 2")
     validate.add_argument("suite", help="suite YAML file or shipped suite name")
     validate.set_defaults(handler=_cmd_validate)
 
-    listing = commands.add_parser(
-        "list", help="list perturbations, schedules, learners and shipped suites"
-    )
+    listing = add_command("list", help="list perturbations, schedules, learners and shipped suites")
     listing.set_defaults(handler=_cmd_list)
 
-    report = commands.add_parser("report", help="build the adaptation report of a results dir")
+    report = add_command("report", help="build the adaptation report of a results dir")
     report.add_argument("results", help="results directory written by `testbed run`")
     report.set_defaults(handler=_cmd_report)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    return args.handler(args)
+    """Run a subcommand; map what it raises to an exit code (see the module docstring).
+
+    Subcommand handlers return 0 or 1 and raise for everything else, so each new
+    subcommand gets the same error handling.
+    """
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    try:
+        args = build_parser().parse_args(argv)
+        return args.handler(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as error:  # sorted into user errors and bugs below
+        if isinstance(error, _user_error_types()):
+            message = str(error)
+        elif isinstance(error, OSError):
+            message = describe_os_error(error)
+        else:
+            traceback.print_exc()
+            print("internal error (a bug in testbed): please report the traceback above",
+                  file=sys.stderr)  # fmt: skip
+            return EXIT_INTERNAL_ERROR
+        if debug:
+            traceback.print_exc()
+        print(f"error: {message}", file=sys.stderr)
+        return EXIT_USER_ERROR
 
 
 if __name__ == "__main__":

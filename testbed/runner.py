@@ -1,38 +1,57 @@
-"""Run a suite's cells in parallel, locally or on a Dask cluster, resumably.
+"""Run a suite's cells in child processes, in this process, or on a Dask cluster, resumably.
 
-Cells go to a ``concurrent.futures`` executor: a local process pool (the ``spawn`` start
-method, because rendering in a child forked after the parent rendered hangs) or a Dask
-``distributed`` cluster's executor. With one local worker and no scheduler, cells run in
-this process (same results; it allows a progress bar over trials). Each finished cell is
-stored at once, so an interruption loses only the cells in flight; a re-run skips cells
-already stored with the same config hash.
+By default cells run on a ``testbed.pool.CellPool`` of spawned worker processes (the
+``spawn`` start method, because rendering in a child forked after the parent rendered
+hangs), also with one worker, so a learner that kills its process fails only its cell.
+``in_process=True`` runs cells here instead (for debuggers; a learner's own
+``KeyboardInterrupt`` then counts as Ctrl-C). With ``scheduler`` the cells go to a Dask
+``distributed`` cluster, after a bounded handshake check. Each finished cell is stored at
+once, so an interruption loses only the cells in flight; a re-run skips cells the store
+proves it holds (``ResultsStore.check``) and recomputes the others, saying why when a
+stored file was damaged or foreign.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import dataclasses
 import hashlib
-import multiprocessing
 import os
+import signal
+import sys
+import threading
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from tqdm import tqdm
 
 from testbed.cell import CellSpec, cells_of, run_cell
-from testbed.store import ResultsStore
+from testbed.pool import CellPool, run_cell_catching
+from testbed.scheduler import connect_client
+from testbed.store import ResultsStore, describe_holder
+
+#: Reasons of ``ResultsStore.check`` that are no news (anything else is reported).
+ORDINARY_REASONS = ("not stored", "failed before", "definition changed")
+
+#: Kept for callers of the old name: a worker-side runner that never raises.
+run_cell_safely = run_cell_catching
 
 
 @dataclass
 class RunSummary:
-    """What a run did: cell ids computed, skipped (already stored) and failed."""
+    """What a run did: cell ids computed, skipped (already stored) and failed.
+
+    ``recomputed`` maps cells whose stored file was damaged or foreign to the reason.
+    """
 
     out: Path
     computed: list[str] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
     failed: list[str] = field(default_factory=list)
+    recomputed: dict[str, str] = field(default_factory=dict)
     interrupted: bool = False
 
 
@@ -44,37 +63,12 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def run_cell_safely(spec: CellSpec):
-    """Run a cell in a worker; return ("done", (result, images)) or ("failed", traceback).
-
-    Catching here (not in the parent) keeps the worker's own traceback and works the same
-    on every executor.
-    """
-    try:
-        return "done", run_cell(spec)
-    except Exception:  # a failing cell is recorded, never fatal to the run
-        return "failed", traceback.format_exc()
-
-
-def _executor(workers: int, scheduler: str | None):
-    """The executor for the run, and a closer for anything it holds."""
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError as error:
-            raise RuntimeError(
-                "--scheduler needs the optional dask extra: pip install 'oscar-testbed[dask]'"
-            ) from error
-        client = Client(scheduler)
-        return client.get_executor(pure=False), client.close
-    pool = concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context("spawn")
-    )
-    return pool, lambda: pool.shutdown(wait=False, cancel_futures=True)
-
-
 def suite_hash(suite_yaml: str) -> str:
     return hashlib.sha256(suite_yaml.encode()).hexdigest()[:16]
+
+
+def _warn(message: str) -> None:
+    print(message, file=sys.stderr)
 
 
 def run_suite(
@@ -85,88 +79,187 @@ def run_suite(
     force: bool = False,
     quiet: bool = False,
     camera: str | None = None,
+    in_process: bool = False,
+    cell_timeout: float | None = None,
+    connect_timeout: float = 10.0,
+    warn: Callable[[str], None] = _warn,
 ) -> RunSummary:
     """Run every cell of ``suite`` not already stored in ``out``.
 
     Args:
         suite: a loaded ``scenarios.Suite``.
-        out: the results directory.
+        out: the results directory (locked for the whole run).
         workers: local worker processes (default: the number of cores).
         scheduler: address of a Dask scheduler (``tcp://host:8786``); overrides workers.
         force: recompute cells even when stored with the same config hash.
         quiet: no progress bars.
-        camera: override the suite's camera mode ("rendered" or "fast").
+        camera: override the suite's camera mode ("rendered" or "fast"); the manifest's
+            suite definition and the cells then say the camera used.
+        in_process: run cells in this process, not in child processes.
+        cell_timeout: seconds a cell may run before its worker is killed and the cell
+            failed (local child processes only).
+        connect_timeout: seconds the scheduler has to answer a handshake.
+        warn: receives one-line notes (damaged cells recomputed, a dead run's lock).
+
+    Raises:
+        StoreLocked, StoreError: the results directory is in use or damaged.
+        SchedulerError: the scheduler did not answer in time.
+        OSError: the results directory cannot be written (e.g. the disk is full); every
+            cell stored before stays valid.
     """
     from scenarios import dump_suite
 
-    cells = cells_of(suite)
+    if cell_timeout is not None and (in_process or scheduler is not None):
+        raise ValueError(
+            "--cell-timeout needs local worker processes: a cell running in this process or "
+            "on a Dask worker cannot be stopped"
+        )
     if camera is not None:
-        cells = [dataclasses.replace(spec, camera=camera) for spec in cells]
-    store = ResultsStore(out)
-    suite_yaml = dump_suite(suite)
-    store.start(suite.name, suite_yaml, suite_hash(suite_yaml), [c.cell_id for c in cells])
+        suite = dataclasses.replace(suite, camera=camera)
+    cells = cells_of(suite)
+    client = connect_client(scheduler, connect_timeout) if scheduler is not None else None
     summary = RunSummary(Path(out))
-    todo = []
-    for spec in cells:
-        if not force and store.is_complete(spec.cell_id, spec.config_hash()):
-            summary.skipped.append(spec.cell_id)
-        else:
-            todo.append(spec)
-    workers = workers or default_workers()
-    bar = tqdm(total=len(cells), initial=len(summary.skipped), unit="cell", disable=quiet,
-               desc=suite.name)  # fmt: skip
     try:
-        if scheduler is None and (workers == 1 or len(todo) <= 1):
-            _run_here(todo, store, summary, bar, quiet)
-        else:
-            _run_on_executor(todo, store, summary, bar, workers, scheduler)
-    except KeyboardInterrupt:
-        summary.interrupted = True
+        with ResultsStore(out, fresh_index=force) as store:
+            if store.taken_over_from is not None:
+                warn(
+                    f"note: took over the lock of a run that is gone "
+                    f"({describe_holder(store.taken_over_from)})"
+                )
+            todo = _cells_to_run(cells, store, force, summary, warn)
+            suite_yaml = dump_suite(suite)
+            options = {"workers": workers, "scheduler": scheduler, "force": force,
+                       "in_process": in_process, "cell_timeout": cell_timeout}  # fmt: skip
+            store.start(
+                suite.name,
+                suite_yaml,
+                suite_hash(suite_yaml),
+                {spec.cell_id: spec.config_hash() for spec in cells},
+                overrides={} if camera is None else {"camera": camera},
+                options={key: value for key, value in options.items() if value},
+            )
+            _run(todo, store, summary, workers, client, quiet, in_process, cell_timeout)
+            if not summary.interrupted:
+                store.finish({"computed": len(summary.computed), "skipped": len(summary.skipped),
+                              "failed": len(summary.failed)})  # fmt: skip
     finally:
-        bar.close()
-    if not summary.interrupted:
-        store.finish()
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.close(timeout=5)
     return summary
 
 
-def _store_outcome(spec: CellSpec, outcome, store: ResultsStore, summary: RunSummary) -> None:
-    status, payload = outcome
-    if status == "done":
-        store.write_cell(*payload)
-        summary.computed.append(spec.cell_id)
-    else:
-        details = {"scenario": spec.scenario_name, "learner": spec.learner_label,
-                   "seed": spec.seed, "traceback": payload}  # fmt: skip
-        store.write_failure(spec.cell_id, spec.config_hash(), details)
-        summary.failed.append(spec.cell_id)
+def _cells_to_run(cells, store, force, summary, warn) -> list[CellSpec]:
+    todo = []
+    for spec in cells:
+        reason = None if force else store.check(spec.cell_id, spec.config_hash())
+        if not force and reason is None:
+            summary.skipped.append(spec.cell_id)
+            continue
+        if reason is not None and reason not in ORDINARY_REASONS:
+            summary.recomputed[spec.cell_id] = reason
+            warn(f"note: recomputing {spec.cell_id}: {reason}")
+        todo.append(spec)
+    return todo
 
 
-def _run_here(todo, store, summary, bar, quiet) -> None:
-    """Cells one after another in this process, with a bar over trials when there is one."""
-    for spec in todo:
-        trials = tqdm(total=spec.trials, unit="trial", leave=False, disable=quiet or len(todo) > 1,
-                      desc=spec.cell_id)  # fmt: skip
-        try:
-            outcome = ("done", run_cell(spec, on_trial=lambda _, bar=trials: bar.update()))
-        except Exception:  # recorded like a worker's failure
-            outcome = ("failed", traceback.format_exc())
-        finally:
-            trials.close()
+def _run(todo, store, summary, workers, client, quiet, in_process, cell_timeout) -> None:
+    workers = workers or default_workers()
+    total = len(summary.skipped) + len(todo)
+    bar = tqdm(total=total, initial=len(summary.skipped), unit="cell", disable=quiet,
+               desc=store.root.name)  # fmt: skip
+    trial_bars: dict[str, tqdm] = {}
+    single = len(todo) == 1 or (workers == 1 and client is None)
+
+    def on_trial(spec: CellSpec, _trial: int) -> None:
+        if spec.cell_id not in trial_bars:
+            trial_bars[spec.cell_id] = tqdm(total=spec.trials, unit="trial", leave=False,
+                                            disable=quiet, desc=spec.cell_id)  # fmt: skip
+        trial_bars[spec.cell_id].update()
+
+    def on_outcome(spec: CellSpec, outcome) -> None:
+        trial_bar = trial_bars.pop(spec.cell_id, None)
+        if trial_bar is not None:
+            trial_bar.close()
         _store_outcome(spec, outcome, store, summary)
         bar.update()
 
-
-def _run_on_executor(todo, store, summary, bar, workers, scheduler) -> None:
-    executor, close = _executor(workers, scheduler)
     try:
-        futures = {executor.submit(run_cell_safely, spec): spec for spec in todo}
+        if in_process:
+            _run_here(todo, on_outcome, on_trial if single else None)
+        elif client is not None:
+            _run_on_dask(todo, client, on_outcome)
+        else:
+            pool = CellPool(min(workers, max(1, len(todo))), cell_timeout,
+                            on_trial if single and not quiet else None)  # fmt: skip
+            pool.run(todo, on_outcome)
+    except KeyboardInterrupt:
+        summary.interrupted = True
+    finally:
+        for trial_bar in trial_bars.values():
+            trial_bar.close()
+        bar.close()
+
+
+@contextlib.contextmanager
+def _interrupts_deferred():
+    """Hold Ctrl-C back while a cell is committed (files, then index), then deliver it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received = []
+    previous = signal.signal(signal.SIGINT, lambda *_: received.append(True))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if received and callable(previous):
+            previous(signal.SIGINT, None)
+
+
+def _store_outcome(spec: CellSpec, outcome, store: ResultsStore, summary: RunSummary) -> None:
+    status, payload, *extra = outcome
+    with _interrupts_deferred():
+        if status == "done":
+            store.write_cell(*payload)
+            summary.computed.append(spec.cell_id)
+        else:
+            details = {"scenario": spec.scenario_name, "learner": spec.learner_label,
+                       "seed": spec.seed, "traceback": payload}  # fmt: skip
+            details.update(*extra)  # how a worker died: its signal or exit code
+            store.write_failure(spec.cell_id, spec.config_hash(), details)
+            summary.failed.append(spec.cell_id)
+
+
+def _run_here(todo, on_outcome, on_trial) -> None:
+    """Cells one after another in this process. Ctrl-C (a ``KeyboardInterrupt``, also one
+    a learner raises) stops the run; any other ``BaseException`` fails the cell."""
+    for spec in todo:
+        try:
+            outcome = (
+                "done",
+                run_cell(spec, on_trial=on_trial and (lambda t, s=spec: on_trial(s, t))),
+            )
+        except KeyboardInterrupt:
+            raise
+        except BaseException:  # SystemExit from a learner fails its cell
+            outcome = ("failed", traceback.format_exc())
+        on_outcome(spec, outcome)
+
+
+def _run_on_dask(todo, client, on_outcome) -> None:
+    """Cells on a Dask cluster. Distributed retries a cell whose worker died; after its
+    allowed failures the cell fails (``KilledWorker``)."""
+    executor = client.get_executor(pure=False)
+    futures = {executor.submit(run_cell_catching, spec): spec for spec in todo}
+    try:
         for future in concurrent.futures.as_completed(futures):
-            spec = futures[future]
+            spec = futures.pop(future)
             try:
                 outcome = future.result()
-            except Exception:  # the worker itself died (e.g. killed): record, go on
+            except Exception:  # the worker died, e.g. KilledWorker
                 outcome = ("failed", traceback.format_exc())
-            _store_outcome(spec, outcome, store, summary)
-            bar.update()
+            on_outcome(spec, outcome)
     finally:
-        close()
+        for future in futures:
+            future.cancel()
