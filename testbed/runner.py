@@ -138,7 +138,8 @@ def run_suite(
                 overrides={} if camera is None else {"camera": camera},
                 options={key: value for key, value in options.items() if value},
             )
-            _run(todo, store, summary, workers, client, quiet, in_process, cell_timeout)
+            _run(todo, store, summary, workers=workers, client=client, quiet=quiet,
+                 in_process=in_process, cell_timeout=cell_timeout, name=suite.name)  # fmt: skip
             if not summary.interrupted:
                 store.finish({"computed": len(summary.computed), "skipped": len(summary.skipped),
                               "failed": len(summary.failed)})  # fmt: skip
@@ -163,11 +164,11 @@ def _cells_to_run(cells, store, force, summary, warn) -> list[CellSpec]:
     return todo
 
 
-def _run(todo, store, summary, workers, client, quiet, in_process, cell_timeout) -> None:
+def _run(todo, store, summary, *, workers, client, quiet, in_process, cell_timeout, name) -> None:
     workers = workers or default_workers()
     total = len(summary.skipped) + len(todo)
     bar = tqdm(total=total, initial=len(summary.skipped), unit="cell", disable=quiet,
-               desc=store.root.name)  # fmt: skip
+               desc=name)  # fmt: skip
     trial_bars: dict[str, tqdm] = {}
     single = len(todo) == 1 or (workers == 1 and client is None)
 

@@ -44,6 +44,16 @@ LOCK_FILE = ".lock"
 VERSIONED_PACKAGES = ("oscar-testbed", "drake", "numpy", "scipy", "matplotlib")
 
 
+def _file_mode() -> int:
+    """The mode ``open`` would give a new file (mkstemp's own is 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+FILE_MODE = _file_mode()
+
+
 class StoreError(Exception):
     """A results directory that cannot be used as it is (a user or environment error)."""
 
@@ -60,6 +70,7 @@ def write_atomically(path: Path, data: bytes) -> None:
     )
     try:
         with open(descriptor, "wb") as stream:
+            os.fchmod(descriptor, FILE_MODE)
             stream.write(data)
             stream.flush()
             os.fsync(stream.fileno())
