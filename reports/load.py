@@ -198,9 +198,9 @@ def _read_failures(directory: Path, manifest: dict, index: dict, done: set[str],
         failure["cell_id"] = str(failure.get("cell_id", path.stem))
         if failure["cell_id"] in done:
             continue  # the cell succeeded later
-        reason = _why_stale(
-            failure["cell_id"], failure.get("config_hash"), "failed", manifest, index
-        )
+        # An unreadable failure has no hash to compare: it is listed unless foreign.
+        config_hash = failure.get("config_hash", (manifest.get("cell_hashes") or {}).get(path.stem))
+        reason = _why_stale(failure["cell_id"], config_hash, "failed", manifest, index)
         if reason is not None:
             stale[f"failures/{path.name}"] = reason
             continue
