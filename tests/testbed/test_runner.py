@@ -219,3 +219,66 @@ def test_an_interrupted_write_keeps_the_old_file_and_leaves_no_temporary(
     monkeypatch.undo()
     assert path.read_bytes() == b"old"
     assert sorted(tmp_path.rglob("*")) == [tmp_path / "cells", path]
+
+
+def test_damaged_and_foreign_cells_are_recomputed_with_a_note(main_run, tmp_path):
+    _, reference, first = main_run
+    out = tmp_path / "out"
+    shutil.copytree(reference, out)
+    truncated, emptied, foreign, intact = sorted(first.computed)
+    text = (out / "cells" / f"{truncated}.json").read_text()
+    (out / "cells" / f"{truncated}.json").write_text(text[: len(text) // 3])
+    (out / "cells" / f"{emptied}.json").write_text("")
+    shutil.copy(out / "cells" / f"{intact}.json", out / "cells" / f"{foreign}.json")
+    dead = {"pid": 4_000_000, "host": "gone", "started": "2026-01-01T00:00:00+00:00"}
+    (out / ".lock").write_text(json.dumps(dead))  # a lock file left by a killed run
+    notes = []
+
+    summary = run_quietly(main_run[0], out, in_process=True, warn=notes.append)
+    assert set(summary.recomputed) == {truncated, emptied, foreign}
+    assert summary.skipped == [intact] and set(summary.computed) == set(summary.recomputed)
+    assert any("took over the lock" in note and "pid 4000000 on gone" in note for note in notes)
+    for cell in summary.recomputed:
+        assert any(note.startswith(f"note: recomputing {cell}: cells/") for note in notes)
+    assert_clean_store(out, set(first.computed))
+    assert stored(out) == stored(reference)
+
+
+def test_a_camera_override_is_what_the_manifest_and_the_cells_say(tmp_path):
+    suite_path = write_suite(tmp_path, "[oracle]", trials=3, seeds=1, babbling=10)
+    suite_path.write_text(suite_path.read_text().replace("camera: fast", "camera: rendered"))
+    out = tmp_path / "out"
+    run_quietly(suite_path, out, in_process=True, camera="fast")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["overrides"] == {"camera": "fast"}
+    assert manifest["runs"][-1]["overrides"] == {"camera": "fast"}
+    assert "camera: fast" in manifest["suite_definition"]
+    cell = json.loads((out / "cells" / "wear-step__oracle__0.json").read_text())
+    assert cell["config"]["camera"] == "fast"
+    assert manifest["cell_hashes"] == {"wear-step__oracle__0": cell["config_hash"]}
+
+    run_quietly(suite_path, out, in_process=True)  # resumed without the override
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["overrides"] == {} and "camera: rendered" in manifest["suite_definition"]
+    assert [run["overrides"] for run in manifest["runs"]] == [{"camera": "fast"}, {}]
+    cell = json.loads((out / "cells" / "wear-step__oracle__0.json").read_text())
+    assert cell["config"]["camera"] == "rendered"  # recomputed: the definition changed
+
+
+def test_a_second_run_on_the_same_directory_is_refused_and_the_first_finishes(
+    gated_reference, tmp_path, cli
+):
+    suite_path, reference = gated_reference
+    out = tmp_path / "out"
+    gate = tmp_path / "gate"
+    first = cli(suite_path, out, "--workers", "1", env={GATE_VARIABLE: str(gate)})
+    wait_for_cells(first, out, 2)  # the first run holds the lock, inside a gated cell
+    second = cli(suite_path, out, "--workers", "1")
+    _, stderr = second.communicate(timeout=120)
+    assert second.returncode == 2, stderr
+    assert f"in use by another testbed run (pid {first.pid} on " in stderr
+    assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr
+    gate.touch()
+    _, stderr = first.communicate(timeout=300)
+    assert first.returncode == 0, stderr
+    assert stored(out) == reference
