@@ -119,7 +119,14 @@ def _cmd_run(args) -> int:
         print("interrupted: finished cells are stored; run again to resume", file=sys.stderr)
         return EXIT_INTERRUPTED
     if not args.no_report:
-        _cmd_report(argparse.Namespace(results=out))
+        from reports import ReportError
+
+        try:
+            _cmd_report(argparse.Namespace(results=out))
+        except ReportError as error:
+            if not summary.failed:
+                raise
+            print(f"no report: {error}", file=sys.stderr)  # every cell failed
     return EXIT_CELL_FAILED if summary.failed else EXIT_OK
 
 

@@ -18,7 +18,7 @@ import pytest
 import testbed.cli
 from testbed.cli import main
 from testbed.store import ResultsStore
-from tests.testbed.run_helpers import start_run, write_suite
+from tests.testbed.run_helpers import REPO_ROOT, start_run, write_suite
 
 ORACLE_ONLY = "[oracle]"
 
@@ -209,3 +209,12 @@ def test_a_full_disk_is_named_and_leaves_a_valid_store(tmp_path):
             assert store.check(cell, entry["config_hash"]) in (None, "failed before")
     assert not [path for path in out.rglob("*.partial")]
     assert json.loads((out / "manifest.json").read_text())["cells"]
+
+
+def test_the_readme_lists_the_exit_codes_of_the_code():
+    readme = (REPO_ROOT / "README.md").read_text()
+    table = readme[readme.index("| exit code | meaning |") :].split("\n\n")[0]
+    listed = [int(line.split("|")[1]) for line in table.splitlines()[2:]]
+    codes = [testbed.cli.EXIT_OK, testbed.cli.EXIT_CELL_FAILED, testbed.cli.EXIT_USER_ERROR,
+             testbed.cli.EXIT_INTERNAL_ERROR, testbed.cli.EXIT_INTERRUPTED]  # fmt: skip
+    assert listed == codes
