@@ -214,3 +214,13 @@ def test_a_read_only_output_directory_is_an_error_naming_it(tmp_path):
             ResultsStore(out)
     finally:
         out.chmod(0o700)
+
+
+def test_a_cell_copied_with_its_index_entry_under_another_name_is_foreign(store):
+    cell = stored_cell(store)
+    other = "wear__mlp__0"
+    (store.root / "cells" / f"{other}.json").write_bytes(
+        (store.root / "cells" / f"{cell.cell_id}.json").read_bytes()
+    )
+    store.index[other] = {**store.index[cell.cell_id], "file": f"cells/{other}.json"}
+    assert "holds another cell (wear__nested__0" in store.check(other, "h1")
