@@ -146,6 +146,14 @@ def session_processes(session: int) -> list[str]:
     return found
 
 
+def ignores_sigint(pid: int) -> bool:
+    """The process ignores SIGINT (its SigIgn mask in /proc has the SIGINT bit)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigIgn:"):
+            return bool(int(line.split()[1], 16) & (1 << (signal.SIGINT - 1)))
+    return False
+
+
 def processes_left(session: int, guard: float = 60.0) -> list[str]:
     """The session's live processes once none is left, or after ``guard`` seconds (a hang
     guard, not a time limit under test)."""

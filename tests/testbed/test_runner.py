@@ -22,8 +22,10 @@ from tests.testbed.run_helpers import (
     GATED_LEARNERS,
     MAIN_LEARNERS,
     assert_clean_store,
+    ignores_sigint,
     processes_left,
     run_quietly,
+    session_processes,
     stored,
     wait_for_cells,
     write_suite,
@@ -111,6 +113,12 @@ def test_ctrl_c_stops_at_once_keeps_finished_cells_and_leaves_no_process(
     gate = tmp_path / "gate-never-opens"
     process = cli(suite_path, out, "--workers", workers, env={GATE_VARIABLE: str(gate)})
     wait_for_cells(process, out, 2)  # the oracle cells; the gated ones are in flight
+    helpers = [
+        line for line in session_processes(process.pid) if int(line.split()[0]) != process.pid
+    ]
+    assert len(helpers) >= int(workers)
+    # Only the main process may act on Ctrl-C (a worker would report its cell failed).
+    assert all(ignores_sigint(int(line.split()[0])) for line in helpers), helpers
     os.killpg(process.pid, signal.SIGINT)  # as a terminal does: the whole process group
     # The gated cells wait at the gate for minutes: ending before that means they were
     # killed, not waited for.
@@ -121,7 +129,7 @@ def test_ctrl_c_stops_at_once_keeps_finished_cells_and_leaves_no_process(
     oracle_cells = {"wear-step__oracle__0", "wear-step__oracle__1"}
     assert_clean_store(out, oracle_cells)  # finished cells kept, valid, nothing partial
     assert json.loads((out / "manifest.json").read_text())["finished"] is None
-    if workers == "2":
+    if workers != "1":
         return
     summary = run_quietly(suite_path, out, in_process=True)
     assert set(summary.skipped) == oracle_cells
