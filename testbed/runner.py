@@ -137,6 +137,7 @@ def run_suite(
                 {spec.cell_id: spec.config_hash() for spec in cells},
                 overrides={} if camera is None else {"camera": camera},
                 options={key: value for key, value in options.items() if value},
+                camera=suite.camera,
             )
             _run(todo, store, summary, workers=workers, client=client, quiet=quiet,
                  in_process=in_process, cell_timeout=cell_timeout, name=suite.name)  # fmt: skip

@@ -2,7 +2,7 @@
 
 Layout of a results directory::
 
-    manifest.json            suite definition and hash, expected cells and their config
+    manifest.json            suite definition and hash, camera, expected cells and their config
                              hashes, overrides, versions, git revision, first start time,
                              end time, host, and one entry per run (the first and each resume)
     index.json               cell id -> {"config_hash", "status": "done" | "failed", "file",
@@ -279,11 +279,13 @@ class ResultsStore:
         cell_hashes: dict[str, str],
         overrides: dict,
         options: dict,
+        camera: str | None = None,
     ) -> None:
         """Write the manifest of a run that is starting or resuming.
 
-        The suite fields describe the current definition (with ``overrides`` applied); the
-        first start time of the directory is kept and this run is appended to ``runs``.
+        The suite fields describe the current definition (with ``overrides`` applied;
+        ``camera`` is the camera its cells use); the first start time of the directory is
+        kept and this run is appended to ``runs``.
         """
         previous = self.read_manifest() or {}
         runs = previous.get("runs") if isinstance(previous.get("runs"), list) else []
@@ -306,6 +308,7 @@ class ResultsStore:
                 "suite_definition": suite_yaml,
                 "cells": list(cell_hashes),
                 "cell_hashes": cell_hashes,
+                "camera": camera,
                 "overrides": overrides,
                 "versions": _versions(),
                 "git_revision": run["git_revision"],

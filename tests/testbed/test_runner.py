@@ -258,7 +258,7 @@ def test_a_camera_override_is_what_the_manifest_and_the_cells_say(tmp_path):
     out = tmp_path / "out"
     run_quietly(suite_path, out, in_process=True, camera="fast")
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["overrides"] == {"camera": "fast"}
+    assert manifest["overrides"] == {"camera": "fast"} and manifest["camera"] == "fast"
     assert manifest["runs"][-1]["overrides"] == {"camera": "fast"}
     assert "camera: fast" in manifest["suite_definition"]
     cell = json.loads((out / "cells" / "wear-step__oracle__0.json").read_text())
@@ -268,6 +268,7 @@ def test_a_camera_override_is_what_the_manifest_and_the_cells_say(tmp_path):
     run_quietly(suite_path, out, in_process=True)  # resumed without the override
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["overrides"] == {} and "camera: rendered" in manifest["suite_definition"]
+    assert manifest["camera"] == "rendered"
     assert [run["overrides"] for run in manifest["runs"]] == [{"camera": "fast"}, {}]
     cell = json.loads((out / "cells" / "wear-step__oracle__0.json").read_text())
     assert cell["config"]["camera"] == "rendered"  # recomputed: the definition changed
