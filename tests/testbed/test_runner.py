@@ -1,8 +1,8 @@
 """The runner: identical results on any executor, resumable after SIGKILL and Ctrl-C,
 recomputation of changed cells only, and recorded failures.
 
-Suites here are tiny (fast camera, 50 babbling samples, a few dozen trials) so one run takes
-seconds; most of the time goes into starting spawned workers (each imports Drake).
+Suites here are tiny (see ``run_helpers``); the reference runs are in-process (cheapest),
+the runs under test use worker processes.
 """
 
 from __future__ import annotations
@@ -11,143 +11,33 @@ import json
 import os
 import shutil
 import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import pytest
 
 import testbed.store
-from scenarios import load_suite
-from testbed.records import CellResult
-from testbed.runner import run_suite
 from testbed.store import TEMPORARY_SUFFIX, write_atomically
-
-REPO_ROOT = Path(__file__).resolve().parents[2]
-HELPERS = "tests.testbed.failing_learner"
-#: failing_learner.GATE_VARIABLE, repeated: the helper module is importable only once the
-#: ``helpers_importable`` fixture has put the repository root on sys.path.
-GATE_VARIABLE = "TESTBED_TEST_GATE"
-
-SUITE_TEMPLATE = """
-name: {name}
-seed: 3
-seeds: 2
-trials: {trials}
-babbling_samples: 50
-babbling_move: 0.1
-camera: fast
-learners: {learners}
-scenarios:
-  - name: wear-step
-    perturbations:
-      - perturbation: {{kind: link_wear, forearm: 1.08}}
-        schedule: {{kind: step, at: 10}}
-        label: wear
-"""
-
-#: Registered learners; each seed-0 cell also renders its drift snapshots.
-MAIN_LEARNERS = "[kohonen, oracle]"
-#: The oracle cells come first and finish; the gated ones block while the gate is shut.
-GATED_LEARNERS = f"[oracle, {{name: '{HELPERS}:GatedKohonen', label: gated}}]"
-BROKEN_LEARNERS = f"[oracle, {{name: '{HELPERS}:RaisesOnLearn', label: broken}}]"
-
-
-@pytest.fixture(scope="module", autouse=True)
-def helpers_importable():
-    """The repository root on sys.path, so suites can name the helper learners by import
-    path here and in spawned workers (which start with the parent's sys.path)."""
-    with pytest.MonkeyPatch.context() as patch:
-        patch.syspath_prepend(str(REPO_ROOT))
-        yield
-
-
-def write_suite(directory: Path, learners: str, name: str = "runner", trials: int = 20) -> Path:
-    path = directory / f"{name}.yaml"
-    path.write_text(SUITE_TEMPLATE.format(name=name, learners=learners, trials=trials))
-    return path
-
-
-def stored(out: Path) -> dict[str, str]:
-    """Every stored cell (measured times zeroed, as JSON) and image (as hex), by path."""
-    contents = {}
-    for path in sorted((out / "cells").glob("*.json")):
-        result = CellResult.from_json(path.read_text())
-        contents[f"cells/{path.name}"] = result.without_measured_times().to_json()
-    for path in sorted((out / "images").rglob("*.png")):
-        contents[str(path.relative_to(out))] = path.read_bytes().hex()
-    return contents
-
-
-def assert_clean_store(out: Path, done: set[str], failed: frozenset[str] = frozenset()) -> None:
-    """No temporary files; the index lists exactly ``done`` and ``failed`` cells, each with
-    its file; every cell file is a complete result."""
-    assert not [p for p in out.rglob(f"*{TEMPORARY_SUFFIX}")], "temporary files left behind"
-    index = json.loads((out / "index.json").read_text())
-    assert {c for c, e in index.items() if e["status"] == "done"} == done
-    assert {c for c, e in index.items() if e["status"] == "failed"} == set(failed)
-    assert all((out / entry["file"]).exists() for entry in index.values())
-    assert {p.stem for p in (out / "cells").glob("*.json")} == done
-    for path in (out / "cells").glob("*.json"):
-        result = CellResult.from_json(path.read_text())
-        assert len(result.trials) == result.config["trials"]
-        assert result.wall_s > 0  # the measured time is kept, in its own field
-
-
-def run_quietly(suite_path: Path, out: Path, **options):
-    return run_suite(load_suite(suite_path), out, quiet=True, **options)
-
-
-@pytest.fixture
-def cli():
-    """Start ``testbed run`` in a subprocess: ``cli(suite, out, *options, env=...)``.
-
-    Each run gets its own session, so its pool workers can be killed with it, and the
-    repository root on PYTHONPATH for the helper learners. Runs still alive at teardown (a
-    failed test) are killed, so no gated run outlives its test.
-    """
-    started: list[subprocess.Popen] = []
-
-    def start(suite_path: Path, out: Path, *options: str, env: dict | None = None):
-        environment = {**os.environ, "PYTHONPATH": str(REPO_ROOT), **(env or {})}
-        process = subprocess.Popen(
-            [sys.executable, "-m", "testbed.cli", "run", str(suite_path), "--out", str(out),
-             "--quiet", "--no-report", *options],
-            cwd=out.parent, env=environment, start_new_session=True,
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        )  # fmt: skip
-        started.append(process)
-        return process
-
-    yield start
-    for process in started:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.communicate()
-
-
-def wait_for_cells(process: subprocess.Popen, out: Path, count: int, timeout: float = 120.0):
-    """Wait until the index lists ``count`` finished cells (the process must not end)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        assert process.poll() is None, f"run ended early: {process.communicate()}"
-        try:
-            index = json.loads((out / "index.json").read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
-            index = {}
-        if sum(entry["status"] == "done" for entry in index.values()) >= count:
-            return
-        time.sleep(0.05)
-    pytest.fail(f"fewer than {count} cells stored within {timeout} s")
+from tests.testbed.run_helpers import (
+    BROKEN_LEARNERS,
+    GATE_VARIABLE,
+    GATED_LEARNERS,
+    MAIN_LEARNERS,
+    assert_clean_store,
+    ignores_sigint,
+    processes_left,
+    run_quietly,
+    session_processes,
+    stored,
+    wait_for_cells,
+    write_suite,
+)
 
 
 @pytest.fixture(scope="module")
 def main_run(tmp_path_factory):
-    """The main suite run uninterrupted with one worker (in-process): (suite, out, summary)."""
+    """The main suite run uninterrupted in-process: (suite, out, summary)."""
     directory = tmp_path_factory.mktemp("main")
     suite_path = write_suite(directory, MAIN_LEARNERS)
-    summary = run_quietly(suite_path, directory / "out", workers=1)
+    summary = run_quietly(suite_path, directory / "out", in_process=True)
     return suite_path, directory / "out", summary
 
 
@@ -156,7 +46,7 @@ def gated_reference(tmp_path_factory):
     """The gated suite (gate open: plain Kohonen) run uninterrupted: (suite path, stored)."""
     directory = tmp_path_factory.mktemp("gated")
     suite_path = write_suite(directory, GATED_LEARNERS, name="gated", trials=15)
-    summary = run_quietly(suite_path, directory / "out", workers=1)
+    summary = run_quietly(suite_path, directory / "out", in_process=True)
     assert len(summary.computed) == 4 and not summary.failed
     return suite_path, stored(directory / "out")
 
@@ -214,25 +104,51 @@ def test_sigkill_part_way_then_rerun_matches_an_uninterrupted_run(gated_referenc
     assert stored(out) == reference
 
 
-def test_sigint_stops_cleanly_and_a_rerun_completes_the_rest(gated_reference, tmp_path, cli):
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_ctrl_c_stops_at_once_keeps_finished_cells_and_leaves_no_process(
+    gated_reference, tmp_path, cli, workers
+):
     suite_path, reference = gated_reference
     out = tmp_path / "out"
     gate = tmp_path / "gate-never-opens"
-    process = cli(suite_path, out, "--workers", "1", env={GATE_VARIABLE: str(gate)})
-    wait_for_cells(process, out, 2)  # in-process run, now inside the first gated cell
-    os.kill(process.pid, signal.SIGINT)
+    process = cli(suite_path, out, "--workers", workers, env={GATE_VARIABLE: str(gate)})
+    wait_for_cells(process, out, 2)  # the oracle cells; the gated ones are in flight
+    helpers = [
+        line for line in session_processes(process.pid) if int(line.split()[0]) != process.pid
+    ]
+    assert len(helpers) >= int(workers)
+    # Only the main process may act on Ctrl-C (a worker would report its cell failed).
+    assert all(ignores_sigint(int(line.split()[0])) for line in helpers), helpers
+    os.killpg(process.pid, signal.SIGINT)  # as a terminal does: the whole process group
+    # The gated cells wait at the gate for minutes: ending before that means they were
+    # killed, not waited for.
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
-    assert "interrupted" in stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    assert processes_left(process.pid) == []  # workers and the resource tracker are gone
     oracle_cells = {"wear-step__oracle__0", "wear-step__oracle__1"}
     assert_clean_store(out, oracle_cells)  # finished cells kept, valid, nothing partial
     assert json.loads((out / "manifest.json").read_text())["finished"] is None
-
-    summary = run_quietly(suite_path, out, workers=1)
+    if workers != "1":
+        return
+    summary = run_quietly(suite_path, out, in_process=True)
     assert set(summary.skipped) == oracle_cells
     assert len(summary.computed) == 2 and not summary.interrupted
     assert_clean_store(out, oracle_cells | set(summary.computed))
     assert stored(out) == reference
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
+def test_killing_the_main_process_leaves_no_worker_behind(gated_reference, tmp_path, cli, how):
+    suite_path, _ = gated_reference
+    out = tmp_path / "out"
+    gate = tmp_path / "gate-never-opens"
+    process = cli(suite_path, out, "--workers", "2", env={GATE_VARIABLE: str(gate)})
+    wait_for_cells(process, out, 2)  # both workers now wait at the gate
+    os.kill(process.pid, how)  # the main process only
+    process.communicate(timeout=60)
+    assert process.returncode == -how
+    assert processes_left(process.pid) == []
 
 
 def test_changed_hyperparameter_recomputes_only_the_affected_cells(main_run, tmp_path):
@@ -244,7 +160,7 @@ def test_changed_hyperparameter_recomputes_only_the_affected_cells(main_run, tmp
         tmp_path, "[{name: kohonen, hyperparameters: {width_final: 0.8}}, oracle]"
     )
 
-    summary = run_quietly(changed, out, workers=1)
+    summary = run_quietly(changed, out, in_process=True)
     kohonen = {c for c in first.computed if "__kohonen__" in c}
     assert set(summary.computed) == kohonen
     assert set(summary.skipped) == set(first.computed) - kohonen
@@ -258,13 +174,13 @@ def test_changed_hyperparameter_recomputes_only_the_affected_cells(main_run, tmp
         assert result["config"]["learner"]["hyperparameters"] == {"width_final": 0.8}
     assert_clean_store(out, set(first.computed))
 
-    again = run_quietly(changed, out, workers=1)
+    again = run_quietly(changed, out, in_process=True)
     assert not again.computed and len(again.skipped) == 4
 
 
 def test_failing_cell_is_recorded_in_process_and_cleared_once_it_succeeds(tmp_path):
     out = tmp_path / "out"
-    summary = run_quietly(write_suite(tmp_path, BROKEN_LEARNERS), out, workers=1)
+    summary = run_quietly(write_suite(tmp_path, BROKEN_LEARNERS), out, in_process=True)
     broken = {"wear-step__broken__0", "wear-step__broken__1"}
     assert set(summary.failed) == broken and len(summary.computed) == 2
     assert_clean_store(out, set(summary.computed), failed=broken)
@@ -273,7 +189,7 @@ def test_failing_cell_is_recorded_in_process_and_cleared_once_it_succeeds(tmp_pa
         assert failure["cell_id"] == cell and "RaisesOnLearn always raises" in failure["traceback"]
 
     fixed = write_suite(tmp_path, "[oracle, {name: kohonen, label: broken}]")
-    rerun = run_quietly(fixed, out, workers=1)
+    rerun = run_quietly(fixed, out, in_process=True)
     assert set(rerun.computed) == broken and len(rerun.skipped) == 2
     assert_clean_store(out, set(summary.computed) | broken)
     assert not list((out / "failures").glob("*.json"))
@@ -311,3 +227,67 @@ def test_an_interrupted_write_keeps_the_old_file_and_leaves_no_temporary(
     monkeypatch.undo()
     assert path.read_bytes() == b"old"
     assert sorted(tmp_path.rglob("*")) == [tmp_path / "cells", path]
+
+
+def test_damaged_and_foreign_cells_are_recomputed_with_a_note(main_run, tmp_path):
+    _, reference, first = main_run
+    out = tmp_path / "out"
+    shutil.copytree(reference, out)
+    truncated, emptied, foreign, intact = sorted(first.computed)
+    text = (out / "cells" / f"{truncated}.json").read_text()
+    (out / "cells" / f"{truncated}.json").write_text(text[: len(text) // 3])
+    (out / "cells" / f"{emptied}.json").write_text("")
+    shutil.copy(out / "cells" / f"{intact}.json", out / "cells" / f"{foreign}.json")
+    dead = {"pid": 4_000_000, "host": "gone", "started": "2026-01-01T00:00:00+00:00"}
+    (out / ".lock").write_text(json.dumps(dead))  # a lock file left by a killed run
+    notes = []
+
+    summary = run_quietly(main_run[0], out, in_process=True, warn=notes.append)
+    assert set(summary.recomputed) == {truncated, emptied, foreign}
+    assert summary.skipped == [intact] and set(summary.computed) == set(summary.recomputed)
+    assert any("took over the lock" in note and "pid 4000000 on gone" in note for note in notes)
+    for cell in summary.recomputed:
+        assert any(note.startswith(f"note: recomputing {cell}: cells/") for note in notes)
+    assert_clean_store(out, set(first.computed))
+    assert stored(out) == stored(reference)
+
+
+def test_a_camera_override_is_what_the_manifest_and_the_cells_say(tmp_path):
+    suite_path = write_suite(tmp_path, "[oracle]", trials=3, seeds=1, babbling=10)
+    suite_path.write_text(suite_path.read_text().replace("camera: fast", "camera: rendered"))
+    out = tmp_path / "out"
+    run_quietly(suite_path, out, in_process=True, camera="fast")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["overrides"] == {"camera": "fast"} and manifest["camera"] == "fast"
+    assert manifest["runs"][-1]["overrides"] == {"camera": "fast"}
+    assert "camera: fast" in manifest["suite_definition"]
+    cell = json.loads((out / "cells" / "wear-step__oracle__0.json").read_text())
+    assert cell["config"]["camera"] == "fast"
+    assert manifest["cell_hashes"] == {"wear-step__oracle__0": cell["config_hash"]}
+
+    run_quietly(suite_path, out, in_process=True)  # resumed without the override
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["overrides"] == {} and "camera: rendered" in manifest["suite_definition"]
+    assert manifest["camera"] == "rendered"
+    assert [run["overrides"] for run in manifest["runs"]] == [{"camera": "fast"}, {}]
+    cell = json.loads((out / "cells" / "wear-step__oracle__0.json").read_text())
+    assert cell["config"]["camera"] == "rendered"  # recomputed: the definition changed
+
+
+def test_a_second_run_on_the_same_directory_is_refused_and_the_first_finishes(
+    gated_reference, tmp_path, cli
+):
+    suite_path, reference = gated_reference
+    out = tmp_path / "out"
+    gate = tmp_path / "gate"
+    first = cli(suite_path, out, "--workers", "1", env={GATE_VARIABLE: str(gate)})
+    wait_for_cells(first, out, 2)  # the first run holds the lock, inside a gated cell
+    second = cli(suite_path, out, "--workers", "1")
+    _, stderr = second.communicate(timeout=120)
+    assert second.returncode == 2, stderr
+    assert f"in use by another testbed run (pid {first.pid} on " in stderr
+    assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr
+    gate.touch()
+    _, stderr = first.communicate(timeout=300)
+    assert first.returncode == 0, stderr
+    assert stored(out) == reference
