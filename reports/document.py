@@ -75,7 +75,8 @@ def _run_section(results: Results) -> list[Block]:
 
 
 def _completeness_section(results: Results, notes: list[str]) -> list[Block]:
-    if not (results.missing or results.failures or results.unreadable or notes):
+    stale = results.stale
+    if not (results.missing or results.failures or results.unreadable or stale or notes):
         return []
     blocks: list[Block] = [Heading(2, "Missing, failed and skipped", "missing")]
     if results.missing or results.failures or results.unreadable:
@@ -102,6 +103,13 @@ def _completeness_section(results: Results, notes: list[str]) -> list[Block]:
         blocks.append(
             BulletList(tuple(f"unreadable {n}: {why}" for n, why in results.unreadable.items()))
         )
+    if stale:
+        blocks += [
+            Paragraph(
+                f"{len(stale)} stored files are stale and not used (a re-run recomputes them):"
+            ),
+            BulletList(tuple(f"{name}: {why}" for name, why in stale.items())),
+        ]
     if notes:
         blocks += [Paragraph("Notes:"), BulletList(tuple(notes))]
     return blocks

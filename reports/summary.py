@@ -59,9 +59,11 @@ def warnings(results: Results, summaries: list[SummaryRow]) -> list[str]:
         notes.append(f"{len(results.failures)} cells failed (see 'Missing, failed and skipped').")
     if results.missing:
         notes.append(f"{len(results.missing)} cells have not run: this is a partial run.")
-    stale = getattr(results, "stale", None)
-    if stale:
-        notes.append(f"{len(stale)} stored cells are stale (another suite definition): not used.")
+    if results.stale:
+        notes.append(
+            f"{len(results.stale)} stored files are stale (another definition, foreign or "
+            "superseded): not used (see 'Missing, failed and skipped')."
+        )
     censored = [
         f"{row.learner} on {row.scenario} / {row.drift} ({row.summary.n_censored}/"
         f"{row.summary.n} seeds)"

@@ -91,3 +91,17 @@ def test_figures_use_the_fixed_styles(tmp_path):
         colours.append(set(re.findall(r"stroke: (#[0-9a-f]{6})", svg)))
     mlp = KNOWN_STYLES["mlp"].color.lower()
     assert mlp in colours[0] and mlp in colours[1]
+
+
+def test_stale_cells_are_listed_and_warned_about_not_reported(tmp_path):
+    from tests.reports.test_load_stale import write_store
+
+    write_store(tmp_path)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    manifest["cell_hashes"]["stationary__nested__1"] = "the-edited-suite's-hash"
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    html = build_report(tmp_path).read_text()
+    summary = html[html.index('id="summary"') : html.index('id="run"')]
+    assert "1 stored files are stale" in summary
+    listed = html[html.index('id="missing"') :]
+    assert "cells/stationary__nested__1.json: computed from another definition" in listed
