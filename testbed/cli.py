@@ -42,15 +42,67 @@ def _cmd_list(args) -> int:
     return 0
 
 
-def _cmd_report(args) -> int:
-    from reports import ReportError, build_report
+def _criterion_or_fail(values):
+    """A RecoveryCriterion from --criterion W RHO DELTA (DELTA in mm), or None (printed)."""
+    from reports import RecoveryCriterion
 
+    if values is None:
+        return RecoveryCriterion()
+    window, rho, delta_mm = values
+    if window != int(window) or window < 1:
+        print(f"error: --criterion W must be a whole number of trials >= 1, got {window:g}",
+              file=sys.stderr)  # fmt: skip
+        return None
+    if not (rho >= 0 and delta_mm >= 0):  # also rejects NaN
+        print(f"error: --criterion RHO and DELTA must be >= 0, got {rho:g} and {delta_mm:g}",
+              file=sys.stderr)  # fmt: skip
+        return None
+    return RecoveryCriterion(window=int(window), rho=rho, delta=delta_mm / 1000.0)
+
+
+def _cmd_report(args) -> int:
+    from reports import ReportError, build_report, load_results
+    from reports.paper import KOHONEN, MLP, NESTED, NESTED_FF
+
+    criterion = _criterion_or_fail(getattr(args, "criterion", None))
+    if criterion is None:
+        return USER_ERROR
+    paper = True if getattr(args, "paper", False) else None
     try:
-        path = build_report(args.results)
+        if paper:
+            needed = (NESTED, NESTED_FF, KOHONEN, MLP)
+            present = [who for who in needed if who in load_results(args.results).learners()]
+            if not present:
+                print(f"error: --paper needs learners labelled {', '.join(needed)} in the "
+                      "suite; this run has none of them", file=sys.stderr)  # fmt: skip
+                return USER_ERROR
+            absent = [who for who in needed if who not in present]
+            if absent:
+                print(f"note: no {', '.join(absent)} in this run: their claims are "
+                      "'not measured'", file=sys.stderr)  # fmt: skip
+        path = build_report(
+            args.results, out=getattr(args, "out", None), paper=paper, criterion=criterion
+        )
     except ReportError as error:
         print(f"error: {error}", file=sys.stderr)
         return USER_ERROR
     print(f"report: {path}")
+    return 0
+
+
+def _cmd_export(args) -> int:
+    from reports import ReportError
+    from reports.tidy import tidy_tables
+
+    try:
+        tidy = tidy_tables(args.results)
+        out = args.out or f"{args.results}/export"
+        paths = tidy.write(out, args.format)
+    except (ReportError, ValueError, OSError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return USER_ERROR
+    for path, (_, frame) in zip(paths, tidy.items(), strict=True):
+        print(f"{path}: {len(frame)} rows x {len(frame.columns)} columns")
     return 0
 
 
@@ -166,7 +218,26 @@ def build_parser() -> argparse.ArgumentParser:
 
     report = commands.add_parser("report", help="build the adaptation report of a results dir")
     report.add_argument("results", help="results directory written by `testbed run`")
+    report.add_argument("--out", help="report directory (default: RESULTS/report)")
+    report.add_argument(
+        "--criterion", type=float, nargs=3, metavar=("W", "RHO", "DELTA"),
+        help="recovery criterion: window W in trials, relative tolerance RHO (0.25 = 25 %%), "
+        "absolute tolerance DELTA in mm (default: 25 0.25 0.5)",
+    )  # fmt: skip
+    report.add_argument(
+        "--paper", action="store_true",
+        help="include the seed-paper comparison whatever the suite's name "
+        "(needs learners labelled nested, nested-ff, kohonen and/or mlp)",
+    )  # fmt: skip
     report.set_defaults(handler=_cmd_report)
+
+    export = commands.add_parser("export", help="write the tidy tables of a results dir")
+    export.add_argument("results", help="results directory written by `testbed run`")
+    export.add_argument("--format", choices=("csv", "parquet"), default="csv",
+                        help="file format (parquet needs the parquet extra: pyarrow)")  # fmt: skip
+    export.add_argument("--out", help="directory for trials/cells/observations.<format> "
+                        "(default: RESULTS/export)")  # fmt: skip
+    export.set_defaults(handler=_cmd_export)
     return parser
 
 
