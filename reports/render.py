@@ -2,8 +2,10 @@
 
 The report's content is built once as a list of blocks (``reports.document``); this module
 only turns blocks into text, so the HTML and the Markdown always say the same thing.
-HTML embeds every figure as a base64 PNG, so ``report.html`` reads without a server and
-without the figures directory; Markdown links the PNGs next to it.
+HTML embeds every figure as its SVG (a base64 ``data:image/svg+xml`` image: vector, so sharp
+at any zoom, and isolated, so the ids of one figure's SVG cannot clash with another's), so
+``report.html`` reads without a server and without the figures directory; Markdown links the
+PNGs next to it.
 """
 
 from __future__ import annotations
@@ -53,7 +55,21 @@ class BulletList:
     items: tuple[str, ...]
 
 
-Block = Heading | Paragraph | Table | FigureBlock | Preformatted | BulletList
+@dataclass(frozen=True)
+class Link:
+    """A link to a file next to the document (``href`` relative to it) or to an anchor."""
+
+    text: str
+    href: str
+    note: str = ""  # plain text after the link
+
+
+@dataclass(frozen=True)
+class LinkList:
+    items: tuple[Link, ...]
+
+
+Block = Heading | Paragraph | Table | FigureBlock | Preformatted | BulletList | LinkList
 
 CSS = """
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; max-width: 1150px;
@@ -86,8 +102,21 @@ def _cell_html(text: str) -> str:
     return escaped
 
 
+def figure_data_uri(figure: FigureFile) -> str:
+    """The figure's SVG as a data URI (PNG when the SVG file is missing)."""
+    if figure.svg.is_file():
+        data = base64.b64encode(figure.svg.read_bytes()).decode("ascii")
+        return f"data:image/svg+xml;base64,{data}"
+    return "data:image/png;base64," + base64.b64encode(figure.png.read_bytes()).decode("ascii")
+
+
+def _link_html(link: Link) -> str:
+    note = f" {html.escape(link.note)}" if link.note else ""
+    return f'<a href="{html.escape(link.href)}">{html.escape(link.text)}</a>{note}'
+
+
 def to_html(title: str, blocks: list[Block]) -> str:
-    """The whole report as one self-contained HTML page (figures inlined as base64 PNG)."""
+    """The whole report as one self-contained HTML page (figures inlined as SVG)."""
     parts = [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
@@ -126,12 +155,14 @@ def to_html(title: str, blocks: list[Block]) -> str:
                 label = f"full table: {len(block.rows)} rows x {len(block.headers)} columns"
                 table = f"<details><summary>{label}</summary>{table}</details>"
             parts.append(table)
+        elif isinstance(block, LinkList):
+            items = "".join(f"<li>{_link_html(link)}</li>" for link in block.items)
+            parts.append(f"<ul>{items}</ul>")
         elif isinstance(block, FigureBlock):
             figure = block.figure
-            data = base64.b64encode(figure.png.read_bytes()).decode("ascii")
             parts.append(
                 f'<figure id="fig-{html.escape(figure.name)}">'
-                f'<img src="data:image/png;base64,{data}" alt="{html.escape(figure.title)}">'
+                f'<img src="{figure_data_uri(figure)}" alt="{html.escape(figure.title)}">'
                 f"<figcaption><b>{html.escape(figure.title)}.</b> {html.escape(figure.caption)} "
                 f"(files: figures/{html.escape(figure.png.name)}, "
                 f"figures/{html.escape(figure.svg.name)})</figcaption></figure>"
@@ -160,6 +191,11 @@ def to_markdown(title: str, blocks: list[Block], figures_relative: str = "figure
             lines += [prefix + block.text, ""]
         elif isinstance(block, BulletList):
             lines += [f"- {item}" for item in block.items] + [""]
+        elif isinstance(block, LinkList):
+            lines += [
+                f"- [{_md_cell(link.text)}]({link.href})" + (f" {link.note}" if link.note else "")
+                for link in block.items
+            ] + [""]
         elif isinstance(block, Table):
             if block.caption:
                 lines += [f"*{block.caption}*", ""]

@@ -1,77 +1,193 @@
-"""report.html in headless Chromium: every figure loads, no console errors.
+"""Pages in headless Chromium with networking off: images decode, anchors resolve, nothing
+external is fetched, no script error.
 
-Needs a Chromium binary (Debian: `apt-get install -y chromium`); skipped with the reason
-when there is none. The page is probed by a copy of the report with a small script at the
-top of <head> that records errors and, on load, writes the image count, the broken
-images and the errors into the DOM, which --dump-dom prints. A screenshot is written next
-to the copy (its path is printed) so a person can look at it.
+Needs a Chromium binary (Debian: `apt-get install -y chromium`; `.ci/run` installs it in CI).
+Without one the tests are skipped locally and FAIL in CI (the ``CI`` environment variable
+set), so the one check that the report renders in a real browser cannot silently vanish.
+
+A page is probed through a copy with a small script at the top of ``<head>``: it records
+script errors and, once loaded, decodes every image, measures every top-level inline SVG,
+resolves every anchor, lists every resource the page fetched (Resource Timing) and writes
+all that as JSON into the DOM, which ``--dump-dom`` prints. Networking is off: every host
+name resolves to nothing (``--host-resolver-rules``), and Chromium's background services
+are disabled. Relative links (a replay from the report) are checked to exist on disk.
 """
 
 from __future__ import annotations
 
+import html
+import json
+import os
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
+pytestmark = pytest.mark.browser
+
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-default-apps",
+    "--disable-quic",
+    "--no-first-run",
+    "--no-default-browser-check",
+    # Networking off: no host name resolves, so any external fetch fails (and is listed).
+    "--host-resolver-rules=MAP * ~NOTFOUND",
+    # WebGL (the Meshcat replay) on the CPU, as headless machines have no GPU.
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--enable-logging=stderr",
+    "--v=0",
+)
+
 PROBE = """<script>
 window.__errors = [];
-window.addEventListener('error', e => window.__errors.push(String(e.message || e.type)), true);
-const log = console.error;
-console.error = (...args) => { window.__errors.push(args.join(' ')); log(...args); };
-window.addEventListener('load', () => {
+window.addEventListener('error', e => window.__errors.push(
+  String(e.message || (e.target && (e.target.src || e.target.href)) || e.type)), true);
+window.addEventListener('unhandledrejection', e => window.__errors.push(String(e.reason)));
+const __log = console.error;
+console.error = (...args) => { window.__errors.push(args.join(' ')); __log(...args); };
+window.addEventListener('load', () => setTimeout(async () => {
   const images = Array.from(document.images);
-  const broken = images.filter(i => !(i.complete && i.naturalWidth > 0)).length;
-  const probe = document.createElement('div');
-  probe.id = 'probe';
-  probe.textContent = `images=${images.length} broken=${broken} errors=${window.__errors.length}`
-    + ` [${window.__errors.join(' | ')}]`;
+  const decoded = await Promise.all(images.map(
+    i => i.decode().then(() => i.naturalWidth > 0, () => false)));
+  const svgs = Array.from(document.querySelectorAll('svg'))
+    .filter(s => !s.parentElement.closest('svg'));
+  const anchors = Array.from(document.querySelectorAll('a[href]')).map(a => a.getAttribute('href'));
+  const inPage = anchors.filter(h => h.startsWith('#'));
+  const unresolved = inPage.filter(h => h.length < 2
+    || !document.getElementById(decodeURIComponent(h.slice(1))));
+  const external = anchors.filter(h => /^[a-z][a-z0-9+.-]*:/i.test(h));
+  const relative = anchors.filter(h => !h.startsWith('#') && !/^[a-z][a-z0-9+.-]*:/i.test(h));
+  const fetched = performance.getEntriesByType('resource').map(e => e.name)
+    .filter(n => !n.startsWith('data:') && !n.startsWith('blob:'));
+  const probe = document.createElement('pre');
+  probe.id = '__probe';
+  const marker = '__PROBE' + '_RESULT__';  // split, so the script's own text never matches
+  probe.textContent = marker + JSON.stringify({
+    images: images.length,
+    broken: images.filter((_, k) => !decoded[k]).map(i => (i.alt || i.src).slice(0, 80)),
+    svgs: svgs.length,
+    emptySvgs: svgs.filter(s => !(s.getBoundingClientRect().width > 0)).length,
+    anchors: anchors.length, unresolved, external, relative, fetched,
+    errors: window.__errors,
+  }) + marker;
   document.body.appendChild(probe);
-});
+}, 500));
 </script>"""
 
 
-def chromium(*arguments: str, profile) -> subprocess.CompletedProcess:
-    flags = [
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        f"--user-data-dir={profile}",
-        "--enable-logging=stderr",
-        "--v=0",
+def _require_chromium() -> str:
+    if CHROMIUM is None:
+        message = "no chromium binary (apt-get install -y chromium; .ci/run does it in CI)"
+        if os.environ.get("CI"):
+            pytest.fail(f"CI: {message}")
+        pytest.skip(message)
+    return CHROMIUM
+
+
+def chromium(*arguments: str, profile: Path) -> subprocess.CompletedProcess:
+    """Run headless Chromium with a fresh profile and networking off."""
+    command = [_require_chromium(), *FLAGS, f"--user-data-dir={profile}", *arguments]
+    return subprocess.run(command, capture_output=True, text=True, timeout=180)
+
+
+def probe(page: Path, workdir: Path, budget_ms: int = 15000) -> dict:
+    """Open a probed copy of ``page`` (next to it, so relative links resolve alike)."""
+    text = page.read_text(encoding="utf-8")
+    head = re.search(r"<head[^>]*>", text, re.IGNORECASE)
+    assert head, f"{page} has no <head>"
+    probed = page.with_name(f".probed-{page.name}")
+    probed.write_text(text[: head.end()] + PROBE + text[head.end() :], encoding="utf-8")
+    try:
+        dom = chromium(
+            f"--virtual-time-budget={budget_ms}",
+            "--dump-dom",
+            probed.as_uri(),
+            profile=workdir / f"profile-{page.stem}",
+        )
+    finally:
+        probed.unlink()
+    match = re.search(r"__PROBE_RESULT__(.*?)__PROBE_RESULT__", dom.stdout, re.DOTALL)
+    assert match, f"no probe result; chromium stderr:\n{dom.stderr[-3000:]}"
+    result = json.loads(html.unescape(match.group(1)))
+    result["missing_files"] = [
+        href
+        for href in result["relative"]
+        if not (page.parent / href.split("#")[0]).exists()
     ]
-    return subprocess.run(
-        [CHROMIUM, *flags, *arguments], capture_output=True, text=True, timeout=120
+    result["console"] = [line for line in dom.stderr.splitlines() if ":CONSOLE" in line]
+    return result
+
+
+def assert_page_is_sound(result: dict, *, min_images: int = 0, external_anchors=()) -> None:
+    assert result["images"] >= min_images, result
+    assert result["broken"] == [], result["broken"]
+    assert result["emptySvgs"] == 0, result
+    assert result["unresolved"] == [], result["unresolved"]
+    assert result["missing_files"] == [], result["missing_files"]
+    assert set(result["external"]) <= set(external_anchors), result["external"]
+    assert result["fetched"] == [], result["fetched"]
+    assert result["errors"] == [], result["errors"]
+
+
+# ------------------------------------------------------------------ the probe bites
+def test_probe_catches_broken_images_anchors_and_external_fetches(tmp_path):
+    page = tmp_path / "bad.html"
+    page.write_text(
+        "<!DOCTYPE html><html><head><title>bad</title></head><body>"
+        '<img alt="not an image" src="data:image/png;base64,AAAA">'
+        '<img alt="remote" src="http://example.invalid/x.png">'
+        '<a href="#nowhere">x</a><a href="missing.html">y</a><a href="https://example.org/">z</a>'
+        '<svg width="0" height="0"></svg>'
+        "<script>undefined_function()</script></body></html>"
     )
+    result = probe(page, tmp_path, budget_ms=5000)
+    assert result["images"] == 2
+    assert sorted(result["broken"]) == ["not an image", "remote"]
+    assert result["unresolved"] == ["#nowhere"]
+    assert result["missing_files"] == ["missing.html"]
+    assert result["external"] == ["https://example.org/"]
+    assert any("example.invalid" in url for url in result["fetched"])
+    assert result["emptySvgs"] == 1
+    assert any("undefined_function" in error for error in result["errors"])
 
 
-@pytest.mark.browser
-@pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary (apt-get install -y chromium)")
-def test_report_opens_in_chromium_with_every_figure_loaded(built_report, tmp_path):
-    html = built_report.read_text()
-    expected = html.count("<img ")
-    probed = tmp_path / "probed.html"
-    probed.write_text(html.replace("<head>", "<head>" + PROBE, 1))
-
-    dom = chromium(
-        "--virtual-time-budget=10000", "--dump-dom", probed.as_uri(), profile=tmp_path / "a"
+def test_probe_passes_a_sound_page(tmp_path):
+    (tmp_path / "other.html").write_text("<html><body>other</body></html>")
+    page = tmp_path / "good.html"
+    pixel = (
+        "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8DwHwAFBQIAX8jx0gAAAABJ"
+        "RU5ErkJggg=="
     )
-    match = re.search(r"images=(\d+) broken=(\d+) errors=(\d+) \[(.*?)\]", dom.stdout)
-    assert match, dom.stderr[-2000:]
-    images, broken, errors, messages = match.groups()
-    assert int(images) == expected > 0
-    assert int(broken) == 0
-    assert int(errors) == 0, messages
-    console = [line for line in dom.stderr.splitlines() if "CONSOLE" in line]
-    assert not console, console
+    page.write_text(
+        "<!DOCTYPE html><html><head><title>good</title></head><body>"
+        f'<h2 id="a">a</h2><img alt="dot" src="data:image/png;base64,{pixel}">'
+        '<a href="#a">a</a><a href="other.html">other</a>'
+        '<svg width="10" height="10"><rect width="5" height="5"/></svg></body></html>'
+    )
+    result = probe(page, tmp_path, budget_ms=5000)
+    assert_page_is_sound(result, min_images=1)
+    assert result["svgs"] == 1 and result["anchors"] == 2
+
+
+# ---------------------------------------------------------------------- the pages
+def test_report_opens_in_chromium_sound_and_complete(built_report, tmp_path):
+    text = built_report.read_text()
+    result = probe(built_report, tmp_path)
+    assert result["images"] == text.count("<img ") > 0
+    assert result["anchors"] >= text.count('<a href="#')  # the table of contents at least
+    assert_page_is_sound(result, min_images=1)
+    assert not result["console"], result["console"]
 
     screenshot = tmp_path / "report.png"
     chromium(
@@ -79,7 +195,7 @@ def test_report_opens_in_chromium_with_every_figure_loaded(built_report, tmp_pat
         "--hide-scrollbars",
         f"--screenshot={screenshot}",
         built_report.as_uri(),
-        profile=tmp_path / "b",
+        profile=tmp_path / "screenshot",
     )
     assert screenshot.stat().st_size > 50_000  # a blank page is a few kB
     print(f"screenshot: {screenshot}")

@@ -42,7 +42,7 @@ def test_report_writes_every_file(built_report):
 
 def test_html_is_self_contained_and_embeds_every_figure(built_report):
     text = built_report.read_text()
-    embedded = re.findall(r'<img src="data:image/png;base64,[A-Za-z0-9+/=]+"', text)
+    embedded = re.findall(r'<img src="data:image/svg\+xml;base64,[A-Za-z0-9+/=]+"', text)
     assert len(embedded) == len(FIGURE_STEMS)
     # Nothing is fetched: no external sources, no links other than in-page anchors.
     assert not re.search(r'src="(?!data:)', text)
