@@ -106,6 +106,22 @@ def _cmd_export(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from reports import ReportError
+    from reports.compare import build_comparison
+
+    criterion = _criterion_or_fail(args.criterion)
+    if criterion is None:
+        return USER_ERROR
+    try:
+        path = build_comparison(args.run_a, args.run_b, out=args.out, criterion=criterion)
+    except ReportError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return USER_ERROR
+    print(f"comparison: {path}")
+    return 0
+
+
 def _cmd_run(args) -> int:
     from testbed.runner import run_suite
 
@@ -238,6 +254,18 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--out", help="directory for trials/cells/observations.<format> "
                         "(default: RESULTS/export)")  # fmt: skip
     export.set_defaults(handler=_cmd_export)
+
+    compare = commands.add_parser(
+        "compare", help="compare two results dirs cell by cell (paired by scenario, learner, seed)"
+    )
+    compare.add_argument("run_a", metavar="DIR_A", help="results directory A (the reference)")
+    compare.add_argument("run_b", metavar="DIR_B", help="results directory B (differences B - A)")
+    compare.add_argument("--out", help="comparison directory (default: DIR_B/comparison)")
+    compare.add_argument(
+        "--criterion", type=float, nargs=3, metavar=("W", "RHO", "DELTA"),
+        help="recovery criterion as for `testbed report` (default: 25 0.25 0.5; DELTA in mm)",
+    )  # fmt: skip
+    compare.set_defaults(handler=_cmd_compare)
     return parser
 
 
