@@ -16,6 +16,7 @@ from reports.render import (
     Preformatted,
     Table,
 )
+from reports.sections import extra_sections
 from reports.statistics import Summary
 from reports.summary import summary_section
 from reports.tables import METRICS, Observation, SummaryRow
@@ -389,6 +390,7 @@ def build_document(
     if overall:
         blocks.append(Heading(2, "All scenarios", "all-scenarios"))
         blocks += [FigureBlock(f) for f in overall]
+    blocks += extra_sections(results, observations, figures)
     blocks += _definitions_section(criterion)
     blocks += [
         Heading(2, "Files", "files"),

@@ -27,6 +27,7 @@ FIGURE_STEMS = [
     "aligned_camera-ramp",
     "recovery",
     "moves_to_1mm",
+    "critical_difference",
 ]
 
 

@@ -1,0 +1,95 @@
+"""Friedman + Nemenyi ranking across scenarios and its critical-difference diagram."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from reports import load_results, tables
+from reports.ranking import (
+    Case,
+    cliques,
+    draw_critical_difference,
+    nemenyi_critical_difference,
+    rank_learners,
+    rank_scores,
+)
+from tests.reports.synthetic_results import write_results
+
+#: Demsar (2006), Table 5(a): q_0.05 of the two-tailed Nemenyi test for k = 2 .. 10.
+DEMSAR_Q05 = (1.960, 2.343, 2.569, 2.728, 2.850, 2.949, 3.031, 3.102, 3.164)
+
+
+@pytest.mark.parametrize(("k", "q"), list(enumerate(DEMSAR_Q05, start=2)))
+def test_critical_difference_uses_demsars_q(k, q):
+    n = 14
+    assert nemenyi_critical_difference(k, n) / math.sqrt(k * (k + 1) / (6 * n)) == (
+        pytest.approx(q, abs=1e-3)  # the table is truncated to 3 decimals
+    )
+
+
+def test_demsars_worked_example_cd():
+    # Four classifiers over 14 data sets: "CD = 2.569 sqrt(4 5 / (6 14)) = 1.25".
+    assert nemenyi_critical_difference(4, 14) == pytest.approx(1.25, abs=0.005)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(3, 6), st.integers(3, 12), st.integers(0, 2**32 - 1))
+def test_friedman_statistic_is_the_textbook_formula_without_ties(k, n, seed):
+    rng = np.random.default_rng(seed)
+    scores = np.vstack([rng.permutation(k) + rng.uniform(0, 0.5) for _ in range(n)])
+    cases = [Case(f"s{i}", "", "mean_e3") for i in range(n)]
+    ranking = rank_scores(scores, [f"l{j}" for j in range(k)], cases)
+    mean_ranks = (np.argsort(np.argsort(scores, axis=1), axis=1) + 1).mean(axis=0)
+    np.testing.assert_allclose(ranking.mean_ranks, mean_ranks)
+    chi2 = 12 * n / (k * (k + 1)) * (np.sum(mean_ranks**2) - k * (k + 1) ** 2 / 4)
+    assert ranking.friedman_statistic == pytest.approx(chi2)
+    assert 0.0 <= ranking.friedman_p <= 1.0
+
+
+def test_ties_share_ranks_and_a_full_tie_has_no_test():
+    cases = [Case(f"s{i}", "", "mean_e3") for i in range(3)]
+    ranking = rank_scores(np.ones((3, 3)), ["a", "b", "c"], cases)
+    assert np.all(ranking.ranks == 2.0)
+    assert math.isnan(ranking.friedman_p)
+
+
+def test_cliques_join_learners_closer_than_cd():
+    assert cliques(np.array([1.0, 1.5, 3.5, 3.9]), cd=1.0) == [(0, 1), (2, 3)]
+    assert cliques(np.array([1.0, 2.0, 3.0]), cd=2.5) == [(0, 2)]
+    assert cliques(np.array([1.0, 2.0, 3.0]), cd=0.5) == []
+    assert cliques(np.array([1.0, 1.8, 2.6]), cd=1.0) == [(0, 1), (1, 2)]
+
+
+def test_report_ranks_learners_over_scenario_drift_cases(results_dir, built_report):
+    results = load_results(results_dir)
+    ranking = rank_learners(results, tables.all_observations(results))
+    assert ranking is not None
+    assert ranking.learners == ("nested", "mlp", "frozen-nested")  # the oracle is a reference
+    assert [c.label for c in ranking.cases] == [
+        "stationary",
+        "link-wear-step: link wear x1.05",
+        "camera-ramp: camera tilt 3 deg",
+    ]
+    # The frozen learner never recovers: worst in both drift cases.
+    assert list(ranking.ranks[1:, 2]) == [3.0, 3.0]
+    html = built_report.read_text()
+    assert 'id="ranking"' in html and "Critical-difference diagram" in html
+    assert (built_report.parent / "figures" / "critical_difference.svg").is_file()
+    figure = draw_critical_difference(ranking)
+    texts = [t.get_text() for t in figure.axes[0].texts]
+    assert any(t.startswith("CD = ") for t in texts)
+    assert sum(name in " ".join(texts) for name in ranking.learners) == 3
+
+
+def test_no_ranking_with_two_learners(tmp_path):
+    run = write_results(
+        tmp_path, scenarios=("stationary", "link-wear-step", "camera-ramp"),
+        learners=("nested", "mlp", "oracle"), seeds=2, n_trials=200, snapshots=False,
+    )  # fmt: skip
+    results = load_results(run)
+    assert rank_learners(results, tables.all_observations(results)) is None
