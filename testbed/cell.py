@@ -126,13 +126,20 @@ def _build_learner(spec: CellSpec, plant, seed: int):
 
 
 def run_cell(
-    spec: CellSpec, on_trial: Callable[[int], None] | None = None
+    spec: CellSpec,
+    on_trial: Callable[[int], None] | None = None,
+    *,
+    last_trial: int | None = None,
+    on_step: Callable[[int, str, object], None] | None = None,
 ) -> tuple[CellResult, dict[str, bytes]]:
     """Run one cell.
 
     Args:
         spec: the cell.
         on_trial: called with the trial index after each trial (progress bars).
+        last_trial: stop after this trial (replays); default: run every trial.
+        on_step: called as on_step(trial, "start" | "move", plant) at the start pose of
+            each trial and after each move (``ReachTask.on_step``), to record poses.
 
     Returns:
         The cell's result and its snapshot images as {relative path: PNG bytes} (the
@@ -162,9 +169,12 @@ def run_cell(
     )
     freeze_at = drifts[0]["onset"] if drifts and hasattr(learner, "freeze") else None
     snapshot_trials = _snapshot_trials(drifts, spec.trials) if spec.snapshots else {}
+    if on_step is not None:
+        task.on_step = lambda trial, event: on_step(trial, event, plant)
     babbled = task.babble()
     records, images, snapshots = [], {}, []
-    for trial in range(spec.trials):
+    stop = spec.trials if last_trial is None else min(spec.trials, last_trial + 1)
+    for trial in range(stop):
         if trial == freeze_at:
             learner.freeze()
         photograph = None

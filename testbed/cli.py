@@ -122,6 +122,42 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _cmd_replay(args) -> int:
+    from reports import ReportError, load_results
+    from testbed.replay import ReplayError, default_out, default_trials, parse_trials, replay_cell
+
+    try:
+        results = load_results(args.results)
+    except ReportError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return USER_ERROR
+    cells = {(c.scenario, c.learner, c.seed): c for c in results.cells}
+    cell = cells.get((args.scenario, args.learner, args.seed))
+    if cell is None:
+        print(f"error: no completed cell ({args.scenario!r}, {args.learner!r}, seed "
+              f"{args.seed}); completed scenarios {results.scenarios()}, learners "
+              f"{results.learners()}, seeds {sorted({c.seed for c in results.cells})}",
+              file=sys.stderr)  # fmt: skip
+        return USER_ERROR
+    try:
+        trials = (parse_trials(args.trials, len(cell.trials)) if args.trials
+                  else default_trials(cell))  # fmt: skip
+        if not trials:
+            raise ReplayError("the scenario has no drift: name the trials with --trials")
+        replay = replay_cell(cell, trials, args.out or default_out(args.results),
+                             images=not args.no_images)  # fmt: skip
+    except ReplayError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return USER_ERROR
+    print(f"replay of trials {', '.join(map(str, trials))}: {replay.html}")
+    if replay.mismatched:
+        print(f"error: the re-run trials {replay.mismatched} differ from the stored records "
+              "(the code changed since the run?)", file=sys.stderr)  # fmt: skip
+        return 1
+    print("the re-run trials equal the stored records bit for bit")
+    return 0
+
+
 def _cmd_run(args) -> int:
     from testbed.runner import run_suite
 
@@ -266,6 +302,23 @@ def build_parser() -> argparse.ArgumentParser:
         help="recovery criterion as for `testbed report` (default: 25 0.25 0.5; DELTA in mm)",
     )  # fmt: skip
     compare.set_defaults(handler=_cmd_compare)
+
+    replay = commands.add_parser(
+        "replay", help="re-run some trials of a stored cell and write a 3-D HTML animation"
+    )
+    replay.add_argument("results", help="results directory written by `testbed run`")
+    replay.add_argument("--scenario", required=True, help="scenario name")
+    replay.add_argument("--learner", required=True, help="learner label")
+    replay.add_argument("--seed", type=int, default=0, help="seed index (default 0)")
+    replay.add_argument(
+        "--trials", help="comma-separated trials, e.g. 149,150 "
+        "(default: the trials just before and after each drift)",
+    )  # fmt: skip
+    replay.add_argument("--out", help="output directory (default: RESULTS/replays)")
+    replay.add_argument(
+        "--no-images", action="store_true", help="no wrist-camera images beside the animation"
+    )
+    replay.set_defaults(handler=_cmd_replay)
     return parser
 
 

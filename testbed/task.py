@@ -140,6 +140,9 @@ class ReachTask:
         )
         self.total_samples = 0
         self._events_seen = 0
+        #: Observer called as on_step(trial, "start" | "move") once the start pose is set and
+        #: after every move (replays record the poses); it must not change the plant.
+        self.on_step: Callable[[int, str], None] | None = None
 
     # --------------------------------------------------------------------- the senses
     def _sense(self) -> tuple[np.ndarray, Observation]:
@@ -226,6 +229,8 @@ class ReachTask:
         params = self.parameters_for(trial)
         self.plant.set_parameters(params)
         self._new_target_and_start(self._targets)
+        if self.on_step is not None:
+            self.on_step(trial, "start")
         goal_area = self.plant.goal_area()
         errors: list[float] = []
         poses: list[Pose] = []
@@ -258,6 +263,8 @@ class ReachTask:
             last_command, commanded = command, commanded + command
             segment += self.plant.last_move_limited
             errors.append(self.plant.grasp_error())
+            if self.on_step is not None:
+                self.on_step(trial, "move")
             if len(errors) == 1 and after_ballistic is not None:
                 after_ballistic()
         learned, learn_cpu = self._learn(poses)

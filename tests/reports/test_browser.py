@@ -121,9 +121,7 @@ def probe(page: Path, workdir: Path, budget_ms: int = 15000) -> dict:
     assert match, f"no probe result; chromium stderr:\n{dom.stderr[-3000:]}"
     result = json.loads(html.unescape(match.group(1)))
     result["missing_files"] = [
-        href
-        for href in result["relative"]
-        if not (page.parent / href.split("#")[0]).exists()
+        href for href in result["relative"] if not (page.parent / href.split("#")[0]).exists()
     ]
     result["console"] = [line for line in dom.stderr.splitlines() if ":CONSOLE" in line]
     return result
