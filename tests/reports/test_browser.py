@@ -197,3 +197,27 @@ def test_report_opens_in_chromium_sound_and_complete(built_report, tmp_path):
     )
     assert screenshot.stat().st_size > 50_000  # a blank page is a few kB
     print(f"screenshot: {screenshot}")
+
+
+def test_replay_and_the_report_linking_it_open_sound(tmp_path):
+    """A real tiny run: its replay (Meshcat, WebGL) and its report, which links the
+    replay by a relative path that must exist."""
+    from reports import build_report
+    from testbed.cli import main
+    from tests.testbed.replay_run import tiny_run
+
+    _require_chromium()
+    run = tiny_run(tmp_path / "run")
+    assert main(["replay", str(run), "--scenario", "wear", "--learner", "nested"]) == 0
+    (replay,) = (run / "replays").glob("*.html")
+    report = build_report(run)
+
+    result = probe(replay, tmp_path, budget_ms=20000)
+    # Meshcat's page may link to the WebXR site (a link, never fetched).
+    assert_page_is_sound(result, min_images=1, external_anchors=("https://immersiveweb.dev/",))
+    webgl_notes = [line for line in result["console"] if "GL Driver Message" not in line]
+    assert not webgl_notes, webgl_notes
+
+    result = probe(report, tmp_path)
+    assert f"../replays/{replay.name}" in result["relative"]
+    assert_page_is_sound(result, min_images=1)
