@@ -167,3 +167,31 @@ def test_pairing_uses_only_shared_cells(run_a, tmp_path):
     assert all(x.cell_id == y.cell_id for x, y in pairs)
     html = build_comparison(run_a, b, out=tmp_path / "c").read_text()
     assert "3 cells only in A" in html
+
+
+def test_a_real_ab_of_one_hyperparameter(tmp_path, capsys):
+    """Two real runs of one suite, the nested network's forgetting factor changed in B."""
+    from scenarios import load_suite_text
+    from testbed.runner import run_suite
+    from tests.testbed.replay_run import TINY_SUITE
+
+    variant = TINY_SUITE.replace(
+        "  - nested\n", "  - {name: nested, hyperparameters: {forgetting: 0.98}}\n"
+    )
+    assert variant != TINY_SUITE
+    for name, text in (("a", TINY_SUITE), ("b", variant)):
+        run_suite(load_suite_text(text), tmp_path / name, workers=1, quiet=True)
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 0
+    out = tmp_path / "b" / "comparison"
+    html = (out / "comparison.html").read_text()
+    assert "forgetting" in html and "0.98" in html  # what changed
+    with (out / "comparison.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    mean_e3 = [r for r in rows if r["metric"] == "mean_e3" and not r["drift"]]
+    assert len(mean_e3) == 1 and mean_e3[0]["n_pairs"] == "1"
+    a = load_results(tmp_path / "a").cells[0]
+    b = load_results(tmp_path / "b").cells[0]
+    onset = a.drifts[0]["onset"]
+    expected = 1000 * (np.nanmean([t.e3 for t in b.trials[onset:]])
+                       - np.nanmean([t.e3 for t in a.trials[onset:]]))  # fmt: skip
+    assert float(mean_e3[0]["median_difference"]) == pytest.approx(expected, rel=1e-5)

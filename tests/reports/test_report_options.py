@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
-from reports import build_report
+from reports import load_results, tables
 from reports.metrics import RecoveryCriterion
 from testbed.cli import main
 from tests.reports.synthetic_results import write_results
@@ -33,12 +35,17 @@ def test_criterion_and_out_give_the_report_of_that_criterion(small_run, tmp_path
     html = (out / "report.html").read_text()
     assert "W = 10 trials, rho = 0.1, delta = 0.2 mm" in html
 
-    reference = build_report(
-        small_run, out=tmp_path / "reference", criterion=RecoveryCriterion(10, 0.1, 0.2e-3)
-    )
-    assert (out / "summary.csv").read_text() == (reference.parent / "summary.csv").read_text()
-    default = build_report(small_run, out=tmp_path / "default")
-    assert (out / "summary.csv").read_text() != (default.parent / "summary.csv").read_text()
+    def summary_csv(criterion: RecoveryCriterion) -> str:
+        # The summary the report writes, straight from the tables (no figures drawn).
+        results = load_results(small_run)
+        path = tmp_path / "summary.csv"
+        observations = tables.all_observations(results, criterion)
+        tables.write_summary_csv(tables.summarize_observations(observations), path)
+        return path.read_text()
+
+    written = (out / "summary.csv").read_text()
+    assert written == summary_csv(RecoveryCriterion(10, 0.1, 0.2e-3))
+    assert written != summary_csv(RecoveryCriterion())
 
 
 @pytest.mark.parametrize(
@@ -71,3 +78,15 @@ def test_paper_without_any_paper_learner_is_a_user_error(tmp_path, capsys):
     )  # fmt: skip
     assert main(["report", str(run), "--paper"]) == 2
     assert "--paper needs learners labelled nested" in capsys.readouterr().err
+
+
+def test_documented_criterion_defaults_are_the_codes():
+    from testbed.cli import build_parser
+
+    default = RecoveryCriterion()
+    stated = f"{default.window} {default.rho:g} {default.delta * 1000:g}"
+    assert stated == "25 0.25 0.5"
+    help_text = build_parser()._subparsers._group_actions[0].choices["report"].format_help()
+    assert f"(default: {stated})" in " ".join(help_text.split())
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    assert f"(default {stated})" in readme
