@@ -8,8 +8,9 @@ cells differ in the number of trials, the babbling, the camera, the suite seed o
 scenario (its perturbations, schedules and drifts), and says which.
 
 For every paired (scenario, learner, drift, metric): the medians of A and B over the
-paired seeds, the median of the per-seed differences B - A with its percentile bootstrap
-95 % CI, and the paired Wilcoxon signed-rank test (``reports.statistics``). Censored times
+paired seeds, the median of the per-seed differences B - A with its
+distribution-free interval (order statistics, with its exact coverage, as for every median
+in the report), and the paired Wilcoxon signed-rank test (``reports.statistics``). Censored times
 count as +inf, as in the report, so "B recovered, A never did" is a difference of -inf.
 """
 
@@ -22,12 +23,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
 from reports import metrics, tables
 from reports.load import ReportError, Results, load_results
 from reports.render import Block, BulletList, FigureBlock, Heading, Paragraph, Table
-from reports.statistics import N_RESAMPLES, Summary, paired_comparison, summarize
+from reports.statistics import (
+    PairedComparison,
+    Summary,
+    median_interval_order,
+    paired_comparison,
+    summarize,
+)
 from testbed.records import CellResult
 
 #: The metrics compared (whole-run ones first, then per drift).
@@ -37,7 +43,9 @@ MAIN_METRICS = (
     "success_rate",
     "moves_to_1mm",
     "learner_cpu",
+    "t_rec_common",
     "t_rec_trials",
+    "post_drift_e3",
     "recovery_regret",
     "peak_excess",
     "tracking_excess",
@@ -67,7 +75,9 @@ class PairedDifference:
     median_difference: float
     ci_low: float
     ci_high: float
+    coverage: float
     p_value: float
+    min_p: float  # smallest attainable p with these pairs
 
 
 def _key(cell: CellResult) -> tuple[str, str, int]:
@@ -131,47 +141,28 @@ def learner_changes(pairs: list[tuple[CellResult, CellResult]]) -> list[str]:
     return list(changes.values())
 
 
-def _sentinel_differences(a, b, ca, cb) -> tuple[np.ndarray, float]:
-    """Per-pair b - a with censored values as a stand-in larger than every difference of
-    observed values, and that largest observed |difference| (to map results back)."""
-    observed = np.concatenate([a[~ca], b[~cb]])
-    top = float(np.max(np.abs(observed))) if observed.size else 0.0
-    sentinel = 4.0 * top + 1.0
-    differences = np.where(cb, sentinel, b) - np.where(ca, sentinel, a)
-    both = ~ca & ~cb
-    scale = float(np.max(np.abs(b[both] - a[both]))) if both.any() else 0.0
-    return differences, scale
-
-
-def _unsentinel(value: float, scale: float, censored: bool) -> float:
-    if censored and abs(value) > scale:
-        return math.copysign(math.inf, value)
-    return float(value)
-
-
-def difference_ci(a, b, ca=None, cb=None, *, seed: int = 0) -> tuple[float, float]:
-    """Percentile bootstrap 95 % CI of the median of b - a (paired); NaN for < 2 pairs."""
+def paired_differences_of(a, b, ca=None, cb=None) -> np.ndarray:
+    """Per-pair b - a, censored values counted as +inf: +inf when only b is censored,
+    -inf when only a is, 0 when both are (a tie, as in the paired test)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     ca = np.zeros(a.shape, bool) if ca is None else np.asarray(ca, bool)
     cb = np.zeros(b.shape, bool) if cb is None else np.asarray(cb, bool)
-    if a.size < 2:
-        return math.nan, math.nan
-    differences, scale = _sentinel_differences(a, b, ca, cb)
-    censored = bool(ca.any() or cb.any())
-    if np.all(differences == differences[0]):
-        value = _unsentinel(float(differences[0]), scale, censored)
-        return value, value
-    result = stats.bootstrap(
-        (differences,),
-        np.median,
-        confidence_level=0.95,
-        n_resamples=N_RESAMPLES,
-        method="percentile",
-        vectorized=True,
-        rng=np.random.default_rng(seed),
-    )
-    low, high = result.confidence_interval
-    return _unsentinel(low, scale, censored), _unsentinel(high, scale, censored)
+    differences = b - a
+    differences = np.where(cb & ~ca, math.inf, differences)
+    differences = np.where(ca & ~cb, -math.inf, differences)
+    return np.where(ca & cb, 0.0, differences)
+
+
+def difference_interval(a, b, ca=None, cb=None) -> tuple[float, float, float]:
+    """(low, high, coverage): the distribution-free interval of the median of b - a over
+    the pairs (order statistics, as ``reports.statistics`` does for every median);
+    NaN for fewer than 2 pairs."""
+    differences = np.sort(paired_differences_of(a, b, ca, cb))
+    n = differences.size
+    if n < 2:
+        return math.nan, math.nan, math.nan
+    k, coverage = median_interval_order(n)
+    return float(differences[k - 1]), float(differences[n - k]), coverage
 
 
 def paired_differences(
@@ -209,7 +200,7 @@ def paired_differences(
         ca = np.array([x.censored and tte for x, _ in both])
         cb = np.array([y.censored and tte for _, y in both])
         test = paired_comparison(b, a, cb, ca)
-        low, high = difference_ci(a, b, ca, cb)
+        low, high, coverage = difference_interval(a, b, ca, cb)
         rows.append(
             PairedDifference(
                 scenario,
@@ -222,7 +213,9 @@ def paired_differences(
                 test.median_difference,
                 low,
                 high,
+                coverage,
                 test.p_value,
+                test.min_p,
             )
         )
     return rows
@@ -231,7 +224,7 @@ def paired_differences(
 CSV_COLUMNS = (
     "scenario", "learner", "drift", "metric", "unit", "n_pairs",
     "a_median", "a_censored", "b_median", "b_censored",
-    "median_difference", "ci95_low", "ci95_high", "wilcoxon_p",
+    "median_difference", "ci_low", "ci_high", "ci_coverage", "wilcoxon_p",
 )  # fmt: skip
 
 
@@ -247,28 +240,25 @@ def write_csv(rows: list[PairedDifference], path: Path) -> None:
                     r.scenario, r.learner, r.drift, r.metric, tables.METRICS[r.metric].unit,
                     r.n_pairs, number(r.a.median), r.a.n_censored, number(r.b.median),
                     r.b.n_censored, number(r.median_difference), number(r.ci_low),
-                    number(r.ci_high), number(r.p_value),
+                    number(r.ci_high), number(r.coverage), number(r.p_value),
                 ]
             )  # fmt: skip
 
 
-def _text(value: float) -> str:
-    from reports.document import number
-
-    return number(value)
-
-
 def _difference_text(row: PairedDifference) -> str:
-    text = _text(row.median_difference)
-    if not math.isnan(row.ci_low):
-        text += f" [{_text(row.ci_low)}, {_text(row.ci_high)}]"
-    return text
+    """ "median [low, high]" (or "(range ...)" below 95 % coverage), as the report does."""
+    from reports.formatting import with_ci
+
+    summary = Summary(row.n_pairs, 0, row.median_difference, math.nan, math.nan,
+                      row.ci_low, row.ci_high, row.coverage)  # fmt: skip
+    return with_ci(summary)
 
 
 def _p_text(row: PairedDifference) -> str:
-    if math.isnan(row.p_value):
-        return f"- (n={row.n_pairs})"
-    return f"{row.p_value:.3g} (n={row.n_pairs})"
+    from reports.formatting import p_value
+
+    test = PairedComparison(row.n_pairs, row.median_difference, math.nan, row.p_value, row.min_p)
+    return p_value(test)
 
 
 def _run_table(a: Results, b: Results) -> Table:
@@ -295,7 +285,7 @@ def comparison_blocks(
     figures: list,
 ) -> tuple[str, list[Block]]:
     """(title, blocks) of the comparison report."""
-    from reports.document import with_ci
+    from reports.formatting import interval_note, with_ci
 
     title = f"Comparison: {b.suite} (B) against {a.suite} (A)"
     only_a = sorted({c.cell_id for c in a.cells} - {c.cell_id for c, _ in pairs})
@@ -307,9 +297,10 @@ def comparison_blocks(
         Paragraph(
             f"{len(pairs)} cells paired by scenario, learner and seed. Differences are B - A "
             "per seed; the table gives the median of A and of B over the paired seeds, the "
-            "median difference with its percentile bootstrap 95 % CI, and the two-sided "
+            "median difference with its distribution-free interval, and the two-sided "
             "Wilcoxon signed-rank p on the pairs. Censored times (not recovered) count as "
-            "+inf; 'n.r.' = not reached."
+            "+inf; 'n.r.' = not reached. "
+            + interval_note(min((r.n_pairs for r in rows), default=0))
         ),
     ]
     changes = learner_changes(pairs)
@@ -339,15 +330,15 @@ def comparison_blocks(
                     _p_text(r),
                 )
             )  # fmt: skip
-        headers = ("learner", "drift", "metric", "pairs", "A median [95 % CI]",
-                   "B median [95 % CI]", "B - A median [95 % CI]", "Wilcoxon p")  # fmt: skip
+        headers = ("learner", "drift", "metric", "pairs", "A median [interval]",
+                   "B median [interval]", "B - A median [interval]", "Wilcoxon p")  # fmt: skip
         blocks.append(Table(headers, tuple(table_rows)))
     blocks += [
         Heading(2, "Files", "files"),
         BulletList(
             (
                 "comparison.csv: one row per scenario x learner x drift x metric: n_pairs, "
-                "medians of A and B, median difference B - A with bootstrap 95 % CI, "
+                "medians of A and B, median difference B - A with its interval and coverage, "
                 "Wilcoxon p",
                 "comparison.md: this comparison in Markdown",
                 "figures/: the figure as PNG and SVG",
@@ -374,7 +365,7 @@ def draw_differences(rows: list[PairedDifference], metric: str = "mean_e3"):
                                          for r in chosen], fontsize=8)  # fmt: skip
     axis.invert_yaxis()
     unit = tables.METRICS[metric].unit
-    axis.set_xlabel(f"{metric}: B - A ({unit}), median and 95 % CI over paired seeds")
+    axis.set_xlabel(f"{metric}: B - A ({unit}), median and interval over paired seeds")
     return figure
 
 
@@ -399,10 +390,10 @@ def build_comparison(
 
     a, b = load_results(dir_a), load_results(dir_b)
     pairs = pair_cells(a, b)
-    paired_a = [cell for cell, _ in pairs]
-    paired_b = [cell for _, cell in pairs]
-    observations_a = [o for cell in paired_a for o in tables.cell_observations(cell, criterion)]
-    observations_b = [o for cell in paired_b for o in tables.cell_observations(cell, criterion)]
+    # Each run's own observations (its report's numbers: recovery levels are common to the
+    # learners of a scenario and seed within a run), restricted to the paired cells below.
+    observations_a = tables.all_observations(a, criterion)
+    observations_b = tables.all_observations(b, criterion)
     rows = paired_differences(observations_a, observations_b, pairs)
     out = Path(out) if out is not None else b.directory / COMPARISON_DIRECTORY
     figures_dir = out / "figures"
@@ -415,7 +406,7 @@ def build_comparison(
                 "difference_mean_e3",
                 "Mean e3, B - A",
                 "Median over paired seeds of the per-seed difference in mean e3 after the "
-                "first onset (the report's ranking metric), with its bootstrap 95 % CI; "
+                "first onset (the report's ranking metric), with its distribution-free interval; "
                 "left of the dotted line, B has the lower error.",
                 png,
                 svg,

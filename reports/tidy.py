@@ -162,9 +162,13 @@ def tidy_tables(
     if not isinstance(results, Results):
         results = load_results(results)
     criterion = criterion or metrics.RecoveryCriterion()
+    by_cell: dict[tuple, list[tables.Observation]] = {}
+    for observation in tables.all_observations(results, criterion):
+        key = (observation.scenario, observation.learner, observation.seed)
+        by_cell.setdefault(key, []).append(observation)
     trial_table, cell_table, observation_table = [], [], []
     for cell in results.cells:
-        observations = tables.cell_observations(cell, criterion)
+        observations = by_cell.get((cell.scenario, cell.learner, cell.seed), [])
         trial_table += trial_rows(cell)
         cell_table.append(_cell_row(cell, observations))
         observation_table += [

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from reports import load_results, tables
-from reports.compare import build_comparison, difference_ci, pair_cells
+from reports.compare import build_comparison, difference_interval, pair_cells
 from testbed.cli import main
 from testbed.records import CellResult
 from tests.reports.synthetic_results import write_results
@@ -76,7 +76,7 @@ def test_paired_differences_are_b_minus_a_per_seed(run_a, run_b, comparison):
             == (scenario, "mlp", "", "mean_e3")
         ]
         assert float(row["median_difference"]) == pytest.approx(expected, rel=1e-5)
-        assert float(row["ci95_low"]) <= float(row["median_difference"]) <= float(row["ci95_high"])
+        assert float(row["ci_low"]) <= float(row["median_difference"]) <= float(row["ci_high"])
         assert int(row["n_pairs"]) == 3
         assert float(row["wilcoxon_p"]) == pytest.approx(0.25)  # 3 pairs, all one sign
     unchanged = [r for r in rows if r["learner"] != "mlp"]
@@ -96,22 +96,23 @@ def test_comparison_report_says_what_changed(comparison):
 
 
 def test_censored_recoveries_pair_to_infinite_differences():
-    # A recovered in 10 trials on seed 0 and never on seed 1; B recovered on both.
-    low, high = difference_ci([10.0, 80.0, 5.0], [4.0, 6.0, 5.0], [False, True, False], None)
-    assert math.isfinite(high) and high <= 0.0
-    assert low == -math.inf
+    # A recovered in 10 and 5 trials on seeds 0 and 2 and never on seed 1; B on all three.
+    low, high, coverage = difference_interval(
+        [10.0, 80.0, 5.0], [4.0, 6.0, 5.0], [False, True, False], None
+    )
+    assert (low, high) == (-math.inf, 0.0)  # 3 pairs: the range of (-6, -inf, 0)
+    assert coverage == pytest.approx(0.75)
+    both = difference_interval([80.0, 1.0], [90.0, 3.0], [True, False], [True, False])
+    assert both[:2] == (0.0, 2.0)  # both censored: a tie
 
 
-def test_difference_ci_matches_a_plain_bootstrap_without_censoring():
+def test_difference_interval_is_the_order_statistic_interval_of_the_differences():
     rng = np.random.default_rng(3)
     a, b = rng.normal(size=9), rng.normal(size=9) + 1.0
-    from scipy import stats
-
-    reference = stats.bootstrap(
-        (b - a,), np.median, n_resamples=2000, method="percentile",
-        vectorized=True, rng=np.random.default_rng(0),
-    ).confidence_interval  # fmt: skip
-    assert difference_ci(a, b) == pytest.approx((reference.low, reference.high))
+    d = np.sort(b - a)
+    # 9 pairs: order statistics 2 and 8 cover the median with 1 - 2 P(Bin(9, 1/2) <= 1).
+    coverage = 1 - 2 * (1 + 9) / 2**9
+    assert difference_interval(a, b) == pytest.approx((d[1], d[7], coverage))
 
 
 def test_runs_that_share_nothing_are_a_user_error(run_a, tmp_path, capsys):
