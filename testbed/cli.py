@@ -1,8 +1,9 @@
 """testbed: run scenario suites on the OSCAR-6 plant and write adaptation reports.
 
-Subcommands: run, report, validate, list, show. Exit codes: 0 all done, 1 some cell failed,
-2 user or environment error (a one-line message names the file or address), 3 internal
-error (a bug: the traceback is shown), 130 interrupted (finished cells are kept).
+Subcommands: run, report, validate, list, show, export, compare, replay. Exit codes:
+0 all done, 1 some cell failed, 2 user or environment error (a one-line message names the
+file or address), 3 internal error (a bug: the traceback is shown), 130 interrupted
+(finished cells are kept).
 """
 
 from __future__ import annotations
@@ -75,10 +76,41 @@ def _cmd_list(args) -> int:
     return 0
 
 
-def _cmd_report(args) -> int:
-    from reports import build_report
+def _criterion(values):
+    """A RecoveryCriterion from --criterion W RHO DELTA (DELTA in mm); UserError if bad."""
+    from reports import RecoveryCriterion
 
-    path = build_report(args.results)
+    if values is None:
+        return RecoveryCriterion()
+    window, rho, delta_mm = values
+    if window != int(window) or window < 1:
+        raise UserError(f"--criterion W must be a whole number of trials >= 1, got {window:g}")
+    if not (rho >= 0 and delta_mm >= 0):  # also rejects NaN
+        raise UserError(f"--criterion RHO and DELTA must be >= 0, got {rho:g} and {delta_mm:g}")
+    return RecoveryCriterion(window=int(window), rho=rho, delta=delta_mm / 1000.0)
+
+
+def _cmd_report(args) -> int:
+    from reports import build_report, load_results
+    from reports.paper import KOHONEN, MLP, NESTED, NESTED_FF
+
+    criterion = _criterion(getattr(args, "criterion", None))
+    paper = True if getattr(args, "paper", False) else None
+    if paper:
+        needed = (NESTED, NESTED_FF, KOHONEN, MLP)
+        present = [who for who in needed if who in load_results(args.results).learners()]
+        if not present:
+            raise UserError(
+                f"--paper needs learners labelled {', '.join(needed)} in the suite; this run "
+                "has none of them"
+            )
+        absent = [who for who in needed if who not in present]
+        if absent:
+            print(f"note: no {', '.join(absent)} in this run: their claims are "
+                  "'not measured'", file=sys.stderr)  # fmt: skip
+    path = build_report(
+        args.results, out=getattr(args, "out", None), paper=paper, criterion=criterion
+    )
     print(f"report: {path}")
     return 0
 
@@ -95,6 +127,60 @@ def _check_run_options(args) -> None:
             "--cell-timeout needs local worker processes (not --in-process or --scheduler): "
             "a cell running in this process or on a Dask worker cannot be stopped"
         )
+
+
+def _cmd_export(args) -> int:
+    from reports.tidy import tidy_tables
+
+    tidy = tidy_tables(args.results)
+    out = args.out or f"{args.results}/export"
+    try:
+        paths = tidy.write(out, args.format)
+    except ValueError as error:  # e.g. parquet without pyarrow
+        raise UserError(str(error)) from None
+    for path, (_, frame) in zip(paths, tidy.items(), strict=True):
+        print(f"{path}: {len(frame)} rows x {len(frame.columns)} columns")
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from reports.compare import build_comparison
+
+    criterion = _criterion(args.criterion)
+    path = build_comparison(args.run_a, args.run_b, out=args.out, criterion=criterion)
+    print(f"comparison: {path}")
+    return 0
+
+
+def _cmd_replay(args) -> int:
+    from reports import load_results
+    from testbed.replay import ReplayError, default_out, default_trials, parse_trials, replay_cell
+
+    results = load_results(args.results)
+    cells = {(c.scenario, c.learner, c.seed): c for c in results.cells}
+    cell = cells.get((args.scenario, args.learner, args.seed))
+    if cell is None:
+        raise UserError(
+            f"no completed cell ({args.scenario!r}, {args.learner!r}, seed {args.seed}); "
+            f"completed scenarios {results.scenarios()}, learners {results.learners()}, "
+            f"seeds {sorted({c.seed for c in results.cells})}"
+        )
+    try:
+        trials = (parse_trials(args.trials, len(cell.trials)) if args.trials
+                  else default_trials(cell))  # fmt: skip
+        if not trials:
+            raise ReplayError("the scenario has no drift: name the trials with --trials")
+        replay = replay_cell(cell, trials, args.out or default_out(args.results),
+                             images=not args.no_images)  # fmt: skip
+    except ReplayError as error:
+        raise UserError(str(error)) from None
+    print(f"replay of trials {', '.join(map(str, trials))}: {replay.html}")
+    if replay.mismatched:
+        print(f"error: the re-run trials {replay.mismatched} differ from the stored records "
+              "(the code changed since the run?)", file=sys.stderr)  # fmt: skip
+        return 1
+    print("the re-run trials equal the stored records bit for bit")
+    return 0
 
 
 def _cmd_run(args) -> int:
@@ -235,7 +321,55 @@ def build_parser() -> argparse.ArgumentParser:
 
     report = add_command("report", help="build the adaptation report of a results dir")
     report.add_argument("results", help="results directory written by `testbed run`")
+    report.add_argument("--out", help="report directory (default: RESULTS/report)")
+    report.add_argument(
+        "--criterion", type=float, nargs=3, metavar=("W", "RHO", "DELTA"),
+        help="recovery criterion: window W in trials, relative tolerance RHO (0.25 = 25 %%), "
+        "absolute tolerance DELTA in mm (default: 25 0.25 0.5)",
+    )  # fmt: skip
+    report.add_argument(
+        "--paper", action="store_true",
+        help="include the seed-paper comparison whatever the suite's name "
+        "(needs learners labelled nested, nested-ff, kohonen and/or mlp)",
+    )  # fmt: skip
     report.set_defaults(handler=_cmd_report)
+
+    export = add_command("export", help="write the tidy tables of a results dir")
+    export.add_argument("results", help="results directory written by `testbed run`")
+    export.add_argument("--format", choices=("csv", "parquet"), default="csv",
+                        help="file format (parquet needs the parquet extra: pyarrow)")  # fmt: skip
+    export.add_argument("--out", help="directory for trials/cells/observations.<format> "
+                        "(default: RESULTS/export)")  # fmt: skip
+    export.set_defaults(handler=_cmd_export)
+
+    compare = add_command(
+        "compare", help="compare two results dirs cell by cell (paired by scenario, learner, seed)"
+    )
+    compare.add_argument("run_a", metavar="DIR_A", help="results directory A (the reference)")
+    compare.add_argument("run_b", metavar="DIR_B", help="results directory B (differences B - A)")
+    compare.add_argument("--out", help="comparison directory (default: DIR_B/comparison)")
+    compare.add_argument(
+        "--criterion", type=float, nargs=3, metavar=("W", "RHO", "DELTA"),
+        help="recovery criterion as for `testbed report` (default: 25 0.25 0.5; DELTA in mm)",
+    )  # fmt: skip
+    compare.set_defaults(handler=_cmd_compare)
+
+    replay = add_command(
+        "replay", help="re-run some trials of a stored cell and write a 3-D HTML animation"
+    )
+    replay.add_argument("results", help="results directory written by `testbed run`")
+    replay.add_argument("--scenario", required=True, help="scenario name")
+    replay.add_argument("--learner", required=True, help="learner label")
+    replay.add_argument("--seed", type=int, default=0, help="seed index (default 0)")
+    replay.add_argument(
+        "--trials", help="comma-separated trials, e.g. 149,150 "
+        "(default: the trials just before and after each drift)",
+    )  # fmt: skip
+    replay.add_argument("--out", help="output directory (default: RESULTS/replays)")
+    replay.add_argument(
+        "--no-images", action="store_true", help="no wrist-camera images beside the animation"
+    )
+    replay.set_defaults(handler=_cmd_replay)
     return parser
 
 
