@@ -1,0 +1,189 @@
+"""Differential tests: the fast nested network against the slow reference, and properties of
+what it learns (not only of the tree's shape).
+
+The reference (``tests/learners/reference_nested.py``) recomputes everything from its log of
+samples; hypothesis drives both with the same scripts (uniform streams, bursts that grow deep
+subtrees, points on cell edges, function changes, manual chops at chosen nodes and onsets)
+and requires, after every sample, the same nodes (so the same splits at the same samples),
+and after every segment the same bins with the same samples, the same map in every node
+and the same predictions, to 1e-9. Only the fast learner's public attributes are read.
+
+Run with ``pytest tests/learners/test_nested_reference.py --hypothesis-show-statistics``
+for the coverage events (depth reached, splits, chops, evictions, forgetting).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import event, given, reject, settings
+from hypothesis import strategies as st
+
+from learners.nested import NestedNetwork
+from tests.learners.reference_nested import NearTie, ReferenceNestedNetwork
+
+# -- views of the fast tree through its documented encoding ---------------------------
+
+
+def index_path(code: int, depth: int, n_inputs: int) -> tuple[int, ...]:
+    """Index path of an interleaved code (node prefix or bin key): the depth-1 index in
+    the most significant n bits (``learners.nested_tree`` docstring)."""
+    mask = (1 << n_inputs) - 1
+    return tuple((code >> (n_inputs * (depth - 1 - j))) & mask for j in range(depth))
+
+
+def fast_nodes(net) -> dict[tuple[int, ...], int]:
+    tree = net.tree
+    return {
+        index_path(tree.prefix[node], tree.depth[node], tree.n_inputs): node
+        for node in tree.live_nodes()
+    }
+
+
+def fast_bins(net) -> dict[tuple[int, ...], list[int]]:
+    tree = net.tree
+    return {
+        index_path(key, tree.max_depth, tree.n_inputs): [int(tree.sample_time[s]) for s in slots]
+        for key, slots in tree.bins.items()
+    }
+
+
+def assert_close(fast, reference, scale) -> None:
+    np.testing.assert_allclose(fast, reference, rtol=1e-9, atol=1e-9 * scale)
+
+
+def assert_same_learner(net, reference, scale, rng) -> None:
+    """Same nodes, bins (cell -> sample times), node maps, predictions and counts."""
+    nodes = fast_nodes(net)
+    assert set(nodes) == set(reference.nodes)
+    assert fast_bins(net) == reference.bins()
+    for path, node in nodes.items():
+        low, high = reference.box(path)
+        # An affine map is fixed by its values at the centre and one corner per dimension.
+        centre = 0.5 * (low + high)
+        points = np.vstack([centre, centre + np.diag(0.5 * (high - low))])
+        fast = np.array([net.tree.model.predict(node, p) for p in points])
+        assert_close(fast, reference.node_predict(path, points), scale)
+    span = reference.high - reference.low
+    probes = rng.uniform(reference.low - 0.1 * span, reference.high + 0.1 * span, (20, len(span)))
+    for point in probes:
+        assert_close(net.predict_one(point), reference.predict_one(point), scale)
+    stats = net.stats()
+    assert stats["n_splits"] == reference.n_splits
+    assert stats["n_samples"] == sum(len(times) for times in reference.bins().values())
+    assert net.events == reference.events
+
+
+# -- scripts ----------------------------------------------------------------------------
+
+
+@st.composite
+def configurations(draw):
+    """Hyperparameters chosen so that trees grow deep: few inputs, small split sizes."""
+    n_inputs = draw(st.integers(1, 3))
+    max_depth = draw(st.integers(1, 6 if n_inputs < 3 else 4))
+    low = draw(st.floats(-100, 100)) + np.zeros(n_inputs)
+    widths = draw(st.lists(st.floats(1e-2, 1e2), min_size=n_inputs, max_size=n_inputs))
+    relative = draw(st.booleans())
+    hyperparameters = dict(
+        max_depth=max_depth,
+        min_samples_split=draw(st.one_of(st.none(), st.integers(1, 4))),
+        split_threshold=None if relative else draw(st.sampled_from([1e-4, 1e-2, 0.3])),
+        split_threshold_relative=draw(st.sampled_from([1e-6, 1e-3, 0.05])),
+        prior_variance=draw(st.sampled_from([1.0, 100.0])),
+        forgetting=draw(st.sampled_from([1.0, 1.0, 0.995, 0.97])),
+        max_samples=draw(st.one_of(st.integers(8, 60), st.just(100_000))),
+    )
+    return low, low + np.array(widths), draw(st.integers(1, 2)), hyperparameters
+
+
+segment = st.fixed_dictionaries(
+    {
+        "kind": st.sampled_from(["uniform", "burst", "burst", "edges"]),
+        "count": st.integers(1, 70),
+        "drift": st.booleans(),
+        "chop": st.one_of(
+            st.none(),
+            st.tuples(st.one_of(st.none(), st.integers(0, 6)), st.one_of(st.none(), st.floats(0, 1))),
+        ),
+    }
+)
+
+
+def segment_inputs(rng, low, high, max_depth, kind, count) -> np.ndarray:
+    width = high - low
+    if kind == "uniform":
+        return rng.uniform(low - 0.1 * width, high + 0.1 * width, (count, len(low)))
+    if kind == "burst":  # a small region, to grow a deep subtree
+        radius = width * 2.0 ** -rng.integers(1, max_depth + 2)
+        centre = rng.uniform(low, high)
+        return rng.uniform(centre - radius, centre + radius, (count, len(low)))
+    # On cell edges (the documented formula) or one ulp below them.
+    cells = rng.integers(0, 2**max_depth + 1, (count, len(low)))
+    edges = np.where(cells == 2**max_depth, high, low + width * (cells / 2**max_depth))
+    return np.where(rng.random(edges.shape) < 0.5, edges, np.nextafter(edges, -np.inf))
+
+
+def drive(config, segments, seed):
+    """Run one script on both learners, comparing them; returns (net, reference)."""
+    low, high, n_outputs, hyperparameters = config
+    net = NestedNetwork(low=low, high=high, n_outputs=n_outputs, chop=False, **hyperparameters)
+    reference = ReferenceNestedNetwork(low=low, high=high, n_outputs=n_outputs, **hyperparameters)
+    rng = np.random.default_rng(seed)
+    coefficients = rng.normal(size=(len(low), n_outputs))
+    amplitude, frequency = rng.uniform(0.1, 10), rng.choice([1.0, 4.0, 12.0])
+    scale, seen = 1.0, []
+    for part in segments:
+        if part["drift"]:
+            coefficients = rng.normal(size=coefficients.shape)
+        x = segment_inputs(rng, low, high, hyperparameters["max_depth"], part["kind"], part["count"])
+        unit = (np.clip(x, low, high) - low) / (high - low)
+        y = amplitude * np.sin(frequency * unit @ coefficients) + rng.normal(0, 0.01, (len(x), 1))
+        scale = max(scale, float(np.abs(y).max()))
+        for xi, yi in zip(x, y, strict=True):
+            net.learn_one(xi, yi)
+            reference.learn_one(xi, yi)
+            assert set(fast_nodes(net)) == set(reference.nodes), f"sample {reference.time}"
+        seen.extend(x)
+        if part["chop"] is not None:
+            depth, fraction = part["chop"]
+            point = seen[rng.integers(len(seen))]
+            onset = None if fraction is None else int(fraction * reference.time)
+            assert net.chop(point, depth=depth, onset=onset) == reference.chop(point, depth, onset)
+        assert_same_learner(net, reference, scale, rng)
+    return net, reference
+
+
+def report_coverage(net, reference) -> None:
+    """Coverage events (pytest --hypothesis-show-statistics)."""
+    stats = net.stats()
+    event(f"depth reached: {int(stats['max_depth_reached'])}")
+    splits = int(stats["n_splits"])
+    event(f"splits: {'0' if splits == 0 else '1-4' if splits < 5 else '5-19' if splits < 20 else '20+'}")
+    event(f"chops: {min(len(net.events), 3)}{'+' if len(net.events) >= 3 else ''}")
+    event(f"chop removed nodes: {any(e['nodes_removed'] for e in net.events)}")
+    event(f"samples evicted: {reference.time > net.max_samples}")
+    event(f"forgetting < 1: {net.forgetting < 1}")
+
+
+@settings(max_examples=60, deadline=None)
+@given(configurations(), st.lists(segment, min_size=1, max_size=7), st.integers(0, 2**32 - 1))
+def test_nested_equals_the_reference_on_scripted_streams(config, segments, seed):
+    try:
+        net, reference = drive(config, segments, seed)
+    except NearTie:
+        event("rejected: a split decision within rounding of the split level")
+        reject()
+    report_coverage(net, reference)
+
+
+def test_reference_reaches_deep_trees_and_many_chops_on_a_fixed_script():
+    """The differential test is not vacuous: one fixed script grows depth 6 and chops."""
+    config = (np.zeros(2), np.ones(2), 1, dict(max_depth=6, min_samples_split=2,
+              split_threshold=None, split_threshold_relative=1e-6, prior_variance=100.0,
+              forgetting=1.0, max_samples=100_000))
+    segments = [{"kind": "burst", "count": 60, "drift": False, "chop": None}] * 4
+    segments += [{"kind": "uniform", "count": 40, "drift": True, "chop": (1, 0.5)}] * 3
+    net, reference = drive(config, segments, seed=11)
+    assert net.stats()["max_depth_reached"] >= 4
+    assert len(net.events) == 3 and net.stats()["n_splits"] >= 10
