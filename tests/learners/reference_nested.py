@@ -110,6 +110,8 @@ class ReferenceNestedNetwork:
         }
         self.n_splits = 0
         self.events: list[dict[str, int]] = []
+        self._edges: list[list[float]] = []
+        self._boxes: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
 
     # -- geometry ----------------------------------------------------------------------
 
@@ -121,9 +123,12 @@ class ReferenceNestedNetwork:
 
     def cell_path(self, x: np.ndarray) -> tuple[int, ...]:
         """Index path (length D) of the cell containing ``x`` (inside the box)."""
+        if not self._edges:
+            self._edges = [
+                [self.edge(k, c) for c in range(2**self.max_depth)] for k in range(self.n)
+            ]
         cells = [
-            max(c for c in range(2**self.max_depth) if self.edge(k, c) <= x[k])
-            for k in range(self.n)
+            max(c for c, edge in enumerate(self._edges[k]) if edge <= x[k]) for k in range(self.n)
         ]
         path, start = [], [0] * self.n
         for depth in range(self.max_depth):
@@ -134,6 +139,11 @@ class ReferenceNestedNetwork:
         return tuple(path)
 
     def box(self, path: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        if path not in self._boxes:
+            self._boxes[path] = self._box(path)
+        return self._boxes[path]
+
+    def _box(self, path: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
         start, size = [0] * self.n, 2**self.max_depth
         for index in path:
             size //= 2
@@ -165,19 +175,19 @@ class ReferenceNestedNetwork:
     def node_map(self, path: tuple[int, ...]) -> np.ndarray:
         """The node's (n_outputs, n_inputs + 1) map, from its history in closed form."""
         node = self.nodes[path]
-        m, lam, online = self.n + 1, self.forgetting, node.online
-        precision = np.eye(m) / self.prior_variance
-        moment = np.zeros((m, self.n_outputs))
-        for time in node.batch:
-            phi = self.features(path, self.log[time].x)[0]
-            precision += np.outer(phi, phi)
-            moment += np.outer(phi, self.log[time].y - node.prior @ phi)
-        precision *= lam ** len(online)
-        moment *= lam ** len(online)
-        for age, time in enumerate(reversed(online)):
-            phi = self.features(path, self.log[time].x)[0]
-            precision += lam**age * np.outer(phi, phi)
-            moment += lam**age * np.outer(phi, self.log[time].y - node.prior @ phi)
+        times = node.batch + node.online
+        if not times:
+            return node.prior.copy()
+        # Weight of each sample in the least-squares sum: lam^(online samples after it),
+        # the batch and the prior all weigh lam^(online samples).
+        ages = [len(node.online)] * len(node.batch) + list(range(len(node.online) - 1, -1, -1))
+        weights = self.forgetting ** np.array(ages, dtype=float)
+        phi = self.features(path, np.array([self.log[t].x for t in times]))
+        residual = np.array([self.log[t].y for t in times]) - phi @ node.prior.T
+        prior_weight = self.forgetting ** len(node.online)
+        precision = prior_weight * np.eye(len(phi[0])) / self.prior_variance
+        precision += (phi * weights[:, None]).T @ phi
+        moment = (phi * weights[:, None]).T @ residual
         return node.prior + np.linalg.solve(precision, moment).T
 
     def node_predict(self, path: tuple[int, ...], x: np.ndarray) -> np.ndarray:
@@ -215,11 +225,8 @@ class ReferenceNestedNetwork:
 
     def stored(self, prefix: tuple[int, ...]) -> list[LoggedSample]:
         """Live samples in the region of ``prefix``, oldest first."""
-        return [
-            s
-            for s in sorted(self.log.values(), key=lambda s: s.time)
-            if s.alive and s.cells[: len(prefix)] == prefix
-        ]
+        # The log is a dict filled in time order.
+        return [s for s in self.log.values() if s.alive and s.cells[: len(prefix)] == prefix]
 
     def learn_one(self, x, y) -> None:
         self.time += 1
@@ -247,7 +254,7 @@ class ReferenceNestedNetwork:
         ]
         if len(counted) < needed:
             return
-        total = sum(s.error for s in sorted(counted, key=lambda s: s.time))
+        total = sum(s.error for s in counted)  # in arrival order
         if not self._exceeds(total, self.split_level() * len(counted), len(counted)):
             return
         child = (*path, index)

@@ -15,7 +15,6 @@ for the coverage events (depth reached, splits, chops, evictions, forgetting).
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import event, given, reject, settings
 from hypothesis import strategies as st
 
@@ -81,42 +80,55 @@ def assert_same_learner(net, reference, scale, rng) -> None:
 def configurations(draw):
     """Hyperparameters chosen so that trees grow deep: few inputs, small split sizes."""
     n_inputs = draw(st.integers(1, 3))
-    max_depth = draw(st.integers(1, 6 if n_inputs < 3 else 4))
+    max_depth = min(draw(st.sampled_from([1, 2, 3, 4, 5, 6, 6, 6])), 6 if n_inputs < 3 else 4)
     low = draw(st.floats(-100, 100)) + np.zeros(n_inputs)
     widths = draw(st.lists(st.floats(1e-2, 1e2), min_size=n_inputs, max_size=n_inputs))
+    amplitude = draw(st.sampled_from([0.1, 1.0, 10.0]))
     relative = draw(st.booleans())
+    level = draw(st.sampled_from([1e-6, 1e-4, 1e-2]))
     hyperparameters = dict(
         max_depth=max_depth,
         min_samples_split=draw(st.one_of(st.none(), st.integers(1, 4))),
-        split_threshold=None if relative else draw(st.sampled_from([1e-4, 1e-2, 0.3])),
-        split_threshold_relative=draw(st.sampled_from([1e-6, 1e-3, 0.05])),
+        split_threshold=None if relative else level * amplitude**2,
+        split_threshold_relative=level,
         prior_variance=draw(st.sampled_from([1.0, 100.0])),
         forgetting=draw(st.sampled_from([1.0, 1.0, 0.995, 0.97])),
         max_samples=draw(st.one_of(st.integers(8, 60), st.just(100_000))),
     )
-    return low, low + np.array(widths), draw(st.integers(1, 2)), hyperparameters
+    function = dict(
+        amplitude=amplitude,
+        frequency=draw(st.sampled_from([1.0, 4.0, 12.0])),
+        noise=draw(st.sampled_from([0.0, 0.01, 0.1])) * amplitude,
+    )
+    return low, low + np.array(widths), draw(st.integers(1, 2)), hyperparameters, function
 
 
 segment = st.fixed_dictionaries(
     {
-        "kind": st.sampled_from(["uniform", "burst", "burst", "edges"]),
-        "count": st.integers(1, 70),
+        "kind": st.sampled_from(["uniform", "burst", "zoom", "zoom", "edges"]),
+        "count": st.integers(10, 80),
         "drift": st.booleans(),
         "chop": st.one_of(
             st.none(),
-            st.tuples(st.one_of(st.none(), st.integers(0, 6)), st.one_of(st.none(), st.floats(0, 1))),
+            st.tuples(
+                st.one_of(st.none(), st.integers(0, 6)), st.one_of(st.none(), st.floats(0, 1))
+            ),
         ),
     }
 )
 
 
-def segment_inputs(rng, low, high, max_depth, kind, count) -> np.ndarray:
+def segment_inputs(rng, low, high, max_depth, kind, count, zoom) -> np.ndarray:
+    """Inputs of one segment; ``zoom`` = (centre, level) of the script's zoom bursts."""
     width = high - low
     if kind == "uniform":
         return rng.uniform(low - 0.1 * width, high + 0.1 * width, (count, len(low)))
-    if kind == "burst":  # a small region, to grow a deep subtree
-        radius = width * 2.0 ** -rng.integers(1, max_depth + 2)
-        centre = rng.uniform(low, high)
+    if kind in ("burst", "zoom"):  # a small region, to grow a deep subtree
+        if kind == "zoom":  # the same centre each time, the radius halving: deeper and deeper
+            centre, level = zoom
+        else:
+            centre, level = rng.uniform(low, high), rng.integers(1, max_depth + 2)
+        radius = width * 2.0**-level
         return rng.uniform(centre - radius, centre + radius, (count, len(low)))
     # On cell edges (the documented formula) or one ulp below them.
     cells = rng.integers(0, 2**max_depth + 1, (count, len(low)))
@@ -126,24 +138,31 @@ def segment_inputs(rng, low, high, max_depth, kind, count) -> np.ndarray:
 
 def drive(config, segments, seed):
     """Run one script on both learners, comparing them; returns (net, reference)."""
-    low, high, n_outputs, hyperparameters = config
+    low, high, n_outputs, hyperparameters, function = config
     net = NestedNetwork(low=low, high=high, n_outputs=n_outputs, chop=False, **hyperparameters)
     reference = ReferenceNestedNetwork(low=low, high=high, n_outputs=n_outputs, **hyperparameters)
     rng = np.random.default_rng(seed)
     coefficients = rng.normal(size=(len(low), n_outputs))
-    amplitude, frequency = rng.uniform(0.1, 10), rng.choice([1.0, 4.0, 12.0])
-    scale, seen = 1.0, []
+    amplitude, frequency = function["amplitude"], function["frequency"]
+    scale, seen, splits, deepest = 1.0, [], 0, 0
+    zoom = [rng.uniform(low, high), 2]
     for part in segments:
         if part["drift"]:
             coefficients = rng.normal(size=coefficients.shape)
-        x = segment_inputs(rng, low, high, hyperparameters["max_depth"], part["kind"], part["count"])
+        depth = hyperparameters["max_depth"]
+        x = segment_inputs(rng, low, high, depth, part["kind"], part["count"], zoom)
+        zoom[1] += part["kind"] == "zoom"
         unit = (np.clip(x, low, high) - low) / (high - low)
-        y = amplitude * np.sin(frequency * unit @ coefficients) + rng.normal(0, 0.01, (len(x), 1))
+        y = amplitude * np.sin(frequency * unit @ coefficients)
+        y += rng.normal(0, function["noise"], y.shape)
         scale = max(scale, float(np.abs(y).max()))
         for xi, yi in zip(x, y, strict=True):
             net.learn_one(xi, yi)
             reference.learn_one(xi, yi)
-            assert set(fast_nodes(net)) == set(reference.nodes), f"sample {reference.time}"
+            # Nodes change only by splits (chops come below): same count, same nodes.
+            if net.tree.n_splits != splits or reference.n_splits != splits:
+                assert set(fast_nodes(net)) == set(reference.nodes), f"sample {reference.time}"
+                splits = reference.n_splits
         seen.extend(x)
         if part["chop"] is not None:
             depth, fraction = part["chop"]
@@ -151,15 +170,18 @@ def drive(config, segments, seed):
             onset = None if fraction is None else int(fraction * reference.time)
             assert net.chop(point, depth=depth, onset=onset) == reference.chop(point, depth, onset)
         assert_same_learner(net, reference, scale, rng)
-    return net, reference
+        deepest = max(deepest, max(len(path) for path in reference.nodes))
+    return net, reference, deepest
 
 
-def report_coverage(net, reference) -> None:
+def report_coverage(net, reference, deepest) -> None:
     """Coverage events (pytest --hypothesis-show-statistics)."""
     stats = net.stats()
-    event(f"depth reached: {int(stats['max_depth_reached'])}")
+    event(f"deepest node during the script: depth {deepest}")
+    event(f"deepest node at max_depth: {deepest == net.max_depth}")
     splits = int(stats["n_splits"])
-    event(f"splits: {'0' if splits == 0 else '1-4' if splits < 5 else '5-19' if splits < 20 else '20+'}")
+    bucket = "0" if splits == 0 else "1-4" if splits < 5 else "5-19" if splits < 20 else "20+"
+    event(f"splits: {bucket}")
     event(f"chops: {min(len(net.events), 3)}{'+' if len(net.events) >= 3 else ''}")
     event(f"chop removed nodes: {any(e['nodes_removed'] for e in net.events)}")
     event(f"samples evicted: {reference.time > net.max_samples}")
@@ -167,23 +189,31 @@ def report_coverage(net, reference) -> None:
 
 
 @settings(max_examples=60, deadline=None)
-@given(configurations(), st.lists(segment, min_size=1, max_size=7), st.integers(0, 2**32 - 1))
+@given(configurations(), st.lists(segment, min_size=2, max_size=7), st.integers(0, 2**32 - 1))
 def test_nested_equals_the_reference_on_scripted_streams(config, segments, seed):
     try:
-        net, reference = drive(config, segments, seed)
+        net, reference, deepest = drive(config, segments, seed)
     except NearTie:
         event("rejected: a split decision within rounding of the split level")
         reject()
-    report_coverage(net, reference)
+    report_coverage(net, reference, deepest)
 
 
-def test_reference_reaches_deep_trees_and_many_chops_on_a_fixed_script():
-    """The differential test is not vacuous: one fixed script grows depth 6 and chops."""
-    config = (np.zeros(2), np.ones(2), 1, dict(max_depth=6, min_samples_split=2,
-              split_threshold=None, split_threshold_relative=1e-6, prior_variance=100.0,
-              forgetting=1.0, max_samples=100_000))
-    segments = [{"kind": "burst", "count": 60, "drift": False, "chop": None}] * 4
+def test_reference_script_reaches_depth_6_and_chops():
+    """The differential test is not vacuous: a fixed script grows depth 6 and chops thrice."""
+    hyperparameters = dict(
+        max_depth=6,
+        min_samples_split=2,
+        split_threshold=None,
+        split_threshold_relative=1e-4,
+        prior_variance=100.0,
+        forgetting=0.995,
+        max_samples=100_000,
+    )
+    function = dict(amplitude=1.0, frequency=12.0, noise=0.01)
+    config = (np.zeros(2), np.ones(2), 1, hyperparameters, function)
+    segments = [{"kind": "zoom", "count": 60, "drift": False, "chop": None}] * 6
     segments += [{"kind": "uniform", "count": 40, "drift": True, "chop": (1, 0.5)}] * 3
-    net, reference = drive(config, segments, seed=11)
-    assert net.stats()["max_depth_reached"] >= 4
-    assert len(net.events) == 3 and net.stats()["n_splits"] >= 10
+    net, _, deepest = drive(config, segments, seed=11)
+    assert deepest == 6
+    assert len(net.events) == 3 and net.stats()["n_splits"] >= 20
