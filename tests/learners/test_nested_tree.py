@@ -7,20 +7,50 @@ nodes by brute-force scans over all nodes.
 
 from __future__ import annotations
 
+import itertools
 import pickle
 
 import numpy as np
+import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
 from learners.nested import NestedFeedForward, NestedNetwork
 
-# -- brute-force views of the tree ------------------------------------------------------
+# -- brute-force views of the tree, with their own geometry ------------------------------
+#
+# Nothing here calls the tree's geometry (box, prefix_cells, edges, bin_key): boxes come
+# from the input box, the documented edge formula ``low + (high - low) * c / 2^D`` (the
+# last edge is ``high``) and each node's index path, decoded from its interleaved prefix
+# (the depth-1 index in the most significant n bits, bit k of an index = upper half of
+# dimension k).
+
+
+def index_path(code: int, depth: int, n_inputs: int) -> list[int]:
+    mask = (1 << n_inputs) - 1
+    return [(code >> (n_inputs * (depth - 1 - j))) & mask for j in range(depth)]
+
+
+def own_box(tree, path) -> tuple[np.ndarray, np.ndarray]:
+    """The box of an index path: halve the input box along every dimension per index."""
+    cells = 1 << tree.max_depth
+    start, size = np.zeros(tree.n_inputs, dtype=np.int64), cells
+    for index in path:
+        size //= 2
+        start += size * np.array([(index >> k) & 1 for k in range(tree.n_inputs)])
+
+    def edge(c):
+        return np.where(c == cells, tree.high, tree.low + (tree.high - tree.low) * (c / cells))
+
+    return edge(start), edge(start + size)
 
 
 def node_boxes(tree) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    return {node: tree.box(node) for node in tree.live_nodes()}
+    return {
+        node: own_box(tree, index_path(tree.prefix[node], tree.depth[node], tree.n_inputs))
+        for node in tree.live_nodes()
+    }
 
 
 def contains(low, high, x, top) -> bool:
@@ -37,8 +67,18 @@ def brute_force_deepest(tree, x) -> int:
 
 
 def bin_cell(tree, bin_key) -> tuple[np.ndarray, np.ndarray]:
-    cells = tree.prefix_cells(bin_key, tree.max_depth)
-    return tree.edges(cells), tree.edges(cells + 1)
+    return own_box(tree, index_path(bin_key, tree.max_depth, tree.n_inputs))
+
+
+def own_threshold(net, outputs) -> float:
+    """The split level from every output learned so far (``NestedTree`` docstring: the
+    relative level x the total output variance; floored for constant outputs)."""
+    if net.split_threshold is not None:
+        return net.split_threshold
+    outputs = np.array(outputs)
+    variance = np.var(outputs, axis=0).sum()
+    mean_square = np.mean(np.sum(outputs**2, axis=1))
+    return net.split_threshold_relative * max(variance, 1e-9 * mean_square, 1e-300)
 
 
 def check_invariants(net) -> None:
@@ -61,16 +101,16 @@ def check_invariants(net) -> None:
         assert tree.depth[node] == tree.depth[parent] + 1 <= depth
         index = tree.prefix[node] & (tree.n_children - 1)
         assert tree.prefix[node] >> n == tree.prefix[parent]
-        # The child's box is exactly the parent's index-th half-product.
+        # The child's box is exactly the parent's index-th half-product, and the tree
+        # agrees with the brute-force box (so its predictions use the right coordinates).
         low, high = boxes[parent]
-        block = 1 << (depth - tree.depth[parent])
-        middle = tree.edges(
-            tree.prefix_cells(tree.prefix[parent], tree.depth[parent]) * block + block // 2
-        )
+        middle = own_box(tree, [*index_path(tree.prefix[parent], tree.depth[parent], n), 0])[1]
         np.testing.assert_allclose(middle, 0.5 * (low + high), rtol=1e-12, atol=1e-12)
         upper = np.array([(index >> k) & 1 for k in range(n)], dtype=bool)
         assert np.array_equal(boxes[node][0], np.where(upper, middle, low))
         assert np.array_equal(boxes[node][1], np.where(upper, high, middle))
+    for node in live:
+        assert all(np.array_equal(a, b) for a, b in zip(tree.box(node), boxes[node], strict=True))
     # Samples: each live one in exactly one bin whose cell contains its (clipped) input.
     live_slots = [s for s, b in enumerate(tree.slot_bin) if b is not None]
     binned = [s for slots in tree.bins.values() for s in slots]
@@ -97,7 +137,8 @@ def check_invariants(net) -> None:
     stats = net.stats()
     # Coverage report (pytest --hypothesis-show-statistics): what the examples exercised.
     event(f"nodes: {'1' if len(live) == 1 else '2-9' if len(live) < 10 else '10+'}")
-    event(f"automatic or manual chops: {min(len(net.events), 2)}")
+    event(f"depth reached: {max(tree.depth[m] for m in live)}")
+    event(f"automatic or manual chops: {min(len(net.events), 5)}")
     event(f"sample cap reached: {tree.time > tree.max_samples}")
     assert stats["n_nodes"] == len(live) and stats["n_samples"] == tree.n_live
     assert stats["n_bins"] == len(tree.bins)
@@ -114,7 +155,7 @@ def configurations(draw):
     widths = draw(st.lists(st.floats(1e-3, 1e3), min_size=n_inputs, max_size=n_inputs))
     low = offset + np.zeros(n_inputs)
     hyperparameters = dict(
-        max_depth=draw(st.integers(1, 4)),
+        max_depth=draw(st.integers(1, 5)),
         min_samples_split=draw(st.integers(1, 4)),
         split_threshold_relative=draw(st.sampled_from([1e-6, 1e-3, 0.1])),
         max_samples=draw(st.integers(3, 200)),
@@ -130,7 +171,8 @@ def sample_inputs(rng, tree, count) -> np.ndarray:
     x = rng.uniform(tree.low - 0.2 * span, tree.high + 0.2 * span, (count, tree.n_inputs))
     on_edge = rng.random(count) < 0.33
     cells = rng.integers(0, (1 << tree.max_depth) + 1, (count, tree.n_inputs))
-    edges = tree.edges(cells)
+    fraction = cells / (1 << tree.max_depth)
+    edges = np.where(cells == 1 << tree.max_depth, tree.high, tree.low + span * fraction)
     # On an edge, or one ulp below it: where a float floor lands in the wrong cell.
     below = np.nextafter(edges, -np.inf)
     x[on_edge] = np.where(rng.random(edges.shape) < 0.5, edges, below)[on_edge]
@@ -138,9 +180,18 @@ def sample_inputs(rng, tree, count) -> np.ndarray:
 
 
 def stream(rng, tree, n_outputs, count) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs in and around the box; the second half zooms in on one point (the radius
+    halving down to a bin), so that subtrees grow to the maximum depth."""
     x = sample_inputs(rng, tree, count)
+    zoom = count // 2
+    centre = rng.uniform(tree.low, tree.high)
+    levels = np.linspace(1, tree.max_depth + 1, zoom)[:, None]
+    radius = (tree.high - tree.low) * 2.0**-levels
+    x[count - zoom :] = centre + radius * rng.uniform(-1, 1, (zoom, tree.n_inputs))
     unit = (x - tree.low) / (tree.high - tree.low)
-    y = np.sin(3 * unit @ rng.normal(size=(tree.n_inputs, n_outputs))) * rng.uniform(0.1, 10)
+    frequency = rng.choice([3.0, 12.0])  # 12: curved enough to split deep down
+    y = np.sin(frequency * unit @ rng.normal(size=(tree.n_inputs, n_outputs)))
+    y *= rng.uniform(0.1, 10)
     return x, y
 
 
@@ -170,6 +221,7 @@ def test_tree_invariants_after_a_stream(config, seed, count):
     for xi, yi in zip(x, y, strict=True):
         net.learn_one(xi, yi)
     check_invariants(net)
+    assert net.tree.threshold() == pytest.approx(own_threshold(net, y), rel=1e-9)
     assert net.stats()["n_clipped"] == np.sum(np.any((x < net.tree.low) | (x > net.tree.high), 1))
 
 
@@ -186,7 +238,13 @@ def test_tree_lookup_equals_brute_force_and_predictions_are_finite(config, seed)
     corners = np.where(rng.random((8, tree.n_inputs)) < 0.5, tree.low, tree.high)
     for point in np.vstack([probes, corners]):
         path = tree.path(tree.bin_key(point.tolist()))
-        assert len(path) <= tree.max_depth + 1
+        # The root-to-leaf chain of nodes whose (own) boxes contain the point.
+        boxes = node_boxes(tree)
+        assert path[0] == 0
+        assert [tree.depth[m] for m in path] == list(range(len(path)))
+        assert all(tree.parent[b] == a for a, b in itertools.pairwise(path))
+        containing = {m for m, box in boxes.items() if contains(*box, point, tree.high)}
+        assert set(path) == containing
         assert path[-1] == brute_force_deepest(tree, point)
         prediction = net.predict_one(point)
         assert prediction.shape == (config[2],) and np.all(np.isfinite(prediction))

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from reports import metrics, tables
@@ -174,14 +174,194 @@ def test_no_drift_cell_has_no_recovery_rows():
     assert got["mean_e3"] == pytest.approx(1000 * GOOD)
 
 
-def brute_force_t_rec(e3, onset, tau, horizon, criterion):
-    before = [v for v in e3[max(0, onset - criterion.window) : onset] if not math.isnan(v)]
-    threshold = criterion.threshold(float(np.median(before)))
-    for t in range(0, horizon - tau - criterion.window + 1):
-        window = [v for v in e3[tau + t : tau + t + criterion.window] if not math.isnan(v)]
-        if window and float(np.median(window)) <= threshold:
-            return t, False
-    return max(0, horizon - tau - criterion.window + 1), True
+def brute_force_recovery(e3, onset, tau, horizon, samples, cpu, window, rho, delta, ramp):
+    """The module docstring's definitions, literally, with plain loops (None: no baseline)."""
+    before = [v for v in e3[max(0, onset - window) : onset] if not math.isnan(v)]
+    if not before:
+        return None
+    b = float(np.median(before))
+    threshold = b * (1 + rho) + delta  # "<= b (1 + rho) + delta"
+    horizon = min(horizon, len(e3))
+    t, trials, censored = 0, None, True
+    while tau + t + window <= horizon:  # every full window inside the horizon
+        values = [v for v in e3[tau + t : tau + t + window] if not math.isnan(v)]
+        if values and float(np.median(values)) <= threshold:
+            trials, censored = t, False
+            break
+        t += 1
+    if censored:
+        trials = t  # the first t not evaluated
+    end = horizon if censored else min(horizon, tau + trials + window)
+    excess = [v - b for v in e3[onset:end] if not math.isnan(v)]
+    during = [v - b for v in e3[onset:tau] if not math.isnan(v)]
+    return dict(
+        baseline=b,
+        threshold=threshold,
+        trials=trials,
+        censored=censored,
+        samples=sum(samples[tau : tau + trials]),
+        cpu_s=sum(cpu[tau : tau + trials]),
+        peak_excess=max(excess) if excess else math.nan,
+        regret=sum(excess),
+        ramp_mean_excess=sum(during) / len(during) if ramp and during else math.nan,
+    )
+
+
+# Errors on a grid of binary fractions, so that window medians can equal the threshold
+# exactly (b = 4/1024, rho = 1/4, delta = 1/1024 -> threshold 6/1024, on the grid).
+grid_errors = st.one_of(
+    st.integers(1, 12).map(lambda k: k / 1024), st.just(math.nan), st.floats(1e-4, 0.05)
+)
+criteria = st.builds(
+    RecoveryCriterion,
+    window=st.sampled_from([1, 2, 3, 5, W]),
+    rho=st.sampled_from([0.0, 0.25, 0.5]),
+    delta=st.sampled_from([0.0, 1 / 1024, 0.5e-3]),
+)
+
+
+@st.composite
+def recovery_cases(draw):
+    """Records whose horizon lies at, just before or just after tau + W on purpose."""
+    criterion = draw(criteria)
+    window = criterion.window
+    onset = draw(st.integers(0, 3 * window))
+    tau = onset + draw(st.one_of(st.just(0), st.integers(0, 2 * window)))
+    gap = draw(st.one_of(st.integers(window - 1, window + 1), st.integers(0, 4 * window)))
+    horizon = tau + max(gap, 0)
+    n = horizon + draw(st.sampled_from([0, 0, 1, window]))
+    e3 = np.array(draw(st.lists(grid_errors, min_size=n, max_size=n)), dtype=float)
+    samples = draw(st.lists(st.integers(0, 40), min_size=n, max_size=n))
+    cpu = [0.25 * k for k in draw(st.lists(st.integers(0, 8), min_size=n, max_size=n))]
+    case = dict(onset=onset, tau=tau, horizon=horizon, ramp=draw(st.booleans()))
+    event(f"horizon - tau - W: {max(-2, min(2, horizon - tau - window))}")
+    return e3, samples, cpu, criterion, case
+
+
+@settings(max_examples=300, deadline=None)
+@given(recovery_cases())
+def test_recovery_matches_the_docstring_brute_force(case):
+    e3, samples, cpu, criterion, where = case
+    result = metrics.recovery(
+        e3,
+        samples_learned=np.array(samples, dtype=float),
+        cpu_s=np.array(cpu),
+        criterion=criterion,
+        **where,
+    )
+    expected = brute_force_recovery(
+        list(e3),
+        samples=samples,
+        cpu=cpu,
+        window=criterion.window,
+        rho=criterion.rho,
+        delta=criterion.delta,
+        **where,
+    )
+    if expected is None:
+        assert result is None
+        return
+    event(f"recovered: {not expected['censored']}")
+    got = {key: getattr(result, key) for key in expected}
+    for key, value in expected.items():
+        if isinstance(value, float) and math.isnan(value):
+            assert math.isnan(got[key]), key
+        elif isinstance(value, float):
+            assert got[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+        else:
+            assert got[key] == value, key
+
+
+def test_recovery_window_of_exactly_w_trials_is_evaluated():
+    """horizon - tau == W: one full window, which certifies recovery when it is good."""
+    e3 = np.full(60, GOOD)
+    result = metrics.recovery(e3, onset=30, tau=35, horizon=35 + W)
+    assert (result.trials, result.censored) == (0, False)
+
+
+def test_recovered_at_exactly_the_threshold():
+    criterion = RecoveryCriterion(window=3, rho=0.25, delta=1 / 1024)
+    e3 = np.array([4, 4, 4, 9, 9, 6, 6, 6]) / 1024  # threshold 4 * 1.25 + 1 = 6 (/1024)
+    result = metrics.recovery(e3, onset=3, tau=3, horizon=8, criterion=criterion)
+    assert result.threshold == 6 / 1024
+    assert (result.trials, result.censored) == (1, False)
+
+
+def brute_force_stationary(drifts, n_trials, window):
+    """Trial t is stationary iff it lies outside every [onset, tau + W) ([onset, end] for a
+    random walk)."""
+    result = []
+    for t in range(n_trials):
+        inside = False
+        for drift in drifts:
+            tau = drift["onset"] if drift.get("end") is None else drift["end"]
+            if drift.get("kind") == "random_walk":
+                inside |= drift["onset"] <= t <= tau
+            else:
+                inside |= drift["onset"] <= t < tau + window
+        result.append(not inside)
+    return result
+
+
+@st.composite
+def chop_records(draw):
+    n = draw(st.integers(1, 120))
+    chops = draw(st.lists(st.sampled_from([0, 0, 0, 1, 2, 3]), min_size=n, max_size=n))
+    drifts = []
+    for _ in range(draw(st.integers(0, 3))):
+        onset = draw(st.integers(0, n - 1))
+        end = draw(st.one_of(st.none(), st.integers(onset, n - 1)))
+        kind = draw(st.sampled_from(["step", "ramp", "random_walk"]))
+        drifts.append({"label": "d", "kind": kind, "onset": onset, "end": end})
+    drifts.sort(key=lambda d: d["onset"])
+    return np.array(chops), drifts, n, draw(st.sampled_from([1, 5, W]))
+
+
+@settings(max_examples=200, deadline=None)
+@given(chop_records())
+def test_chop_metrics_match_the_docstring_brute_force(record):
+    chops, drifts, n, window = record
+    stationary = brute_force_stationary(drifts, n, window)
+    mask = metrics.stationary_mask(drifts, n, window)
+    assert mask.tolist() == stationary
+    n_stationary = sum(stationary)
+    false_chops = sum(c for c, s in zip(chops, stationary, strict=True) if s)  # chops, not trials
+    expected = math.nan if n_stationary == 0 else 1000 * false_chops / n_stationary
+    got = metrics.false_chops_per_1000(chops, mask)
+    assert (math.isnan(got) and math.isnan(expected)) or got == pytest.approx(expected)
+    event(f"a trial with several chops: {bool(np.any(chops[mask] > 1))}")
+    for drift, horizon in zip(drifts, metrics.horizons(drifts, n), strict=True):
+        tau = drift["onset"] if drift["end"] is None else drift["end"]
+        later = [d["onset"] for d in drifts if d["onset"] > tau]
+        assert horizon == min([*later, n])
+        first = [t for t in range(drift["onset"], horizon) if chops[t] > 0]
+        expected_delay = (
+            (first[0] - drift["onset"], False) if first else (horizon - drift["onset"], True)
+        )
+        assert (
+            metrics.detection_delay(chops, onset=drift["onset"], horizon=horizon) == expected_delay
+        )
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(grid_errors, min_size=1, max_size=80), st.data())
+def test_tracking_excess_includes_its_end_trial(values, data):
+    e3 = np.array(values)
+    onset = data.draw(st.integers(0, len(e3) - 1))
+    end = data.draw(st.integers(onset, len(e3) - 1))
+    before = [v for v in e3[max(0, onset - W) : onset] if not math.isnan(v)]
+    during = [v for v in e3[onset : end + 1] if not math.isnan(v)]  # [onset, end] inclusive
+    got = metrics.tracking_excess(e3, onset=onset, end=end)
+    if not before or not during:
+        assert math.isnan(got)
+    else:
+        b = float(np.median(before))
+        assert got == pytest.approx(sum(v - b for v in during) / len(during), rel=1e-12, abs=1e-15)
+
+
+def test_success_counts_a_trial_reaching_1_mm_on_the_21st_move():
+    moves = np.array([1, 20, 21, 22, math.nan])
+    assert metrics.success_rate(moves) == 3 / 5
 
 
 errors = st.floats(min_value=1e-4, max_value=0.05, allow_nan=False)
@@ -189,20 +369,17 @@ errors = st.floats(min_value=1e-4, max_value=0.05, allow_nan=False)
 
 @st.composite
 def drifted_curves(draw):
+    """Curves with a drift; the run ends at, just before or just after tau + W on purpose."""
     n = draw(st.integers(60, 160))
     e3 = np.array(draw(st.lists(errors, min_size=n, max_size=n)))
     onset = draw(st.integers(W, n - 1))
-    tau = draw(st.integers(onset, min(n - 1, onset + 15)))
+    tau = draw(
+        st.one_of(
+            st.integers(onset, min(n - 1, onset + 15)),
+            st.integers(n - W - 1, n - W + 1).filter(lambda t: t >= onset),
+        )
+    )
     return e3, onset, tau
-
-
-@settings(max_examples=60, deadline=None)
-@given(drifted_curves())
-def test_t_rec_matches_brute_force(case):
-    e3, onset, tau = case
-    criterion = RecoveryCriterion()
-    result = metrics.recovery(e3, onset=onset, tau=tau, horizon=e3.size, criterion=criterion)
-    assert (result.trials, result.censored) == brute_force_t_rec(e3, onset, tau, e3.size, criterion)
 
 
 @settings(max_examples=60, deadline=None)
