@@ -14,7 +14,11 @@ for the coverage events (depth reached, splits, chops, evictions, forgetting).
 
 from __future__ import annotations
 
+import inspect
+from pathlib import Path
+
 import numpy as np
+import pytest
 from hypothesis import event, given, reject, settings
 from hypothesis import strategies as st
 
@@ -217,3 +221,224 @@ def test_reference_script_reaches_depth_6_and_chops():
     net, _, deepest = drive(config, segments, seed=11)
     assert deepest == 6
     assert len(net.events) == 3 and net.stats()["n_splits"] >= 20
+
+
+# -- properties of what the tree learns -------------------------------------------------
+
+
+def ridge(features, outputs, prior, prior_variance, weights=None, prior_weight=1.0):
+    """argmin_W sum_i w_i |y_i - W phi_i|^2 + prior_weight / v |W - prior|^2 (rows phi_i)."""
+    weights = np.ones(len(features)) if weights is None else weights
+    weighted = features * weights[:, None]
+    precision = prior_weight * np.eye(features.shape[1]) / prior_variance + weighted.T @ features
+    moment = weighted.T @ (outputs - features @ prior.T)
+    return prior + np.linalg.solve(precision, moment).T
+
+
+def local_features(box, x) -> np.ndarray:
+    low, high = box
+    z = (np.atleast_2d(x) - 0.5 * (low + high)) / (0.5 * (high - low))
+    return np.hstack([z, np.ones((len(z), 1))])
+
+
+def as_map(predict, box) -> np.ndarray:
+    """The affine function ``predict`` on ``box`` as a map in the box's local coordinates."""
+    low, high = box
+    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    at_centre = predict(centre)
+    slopes = [predict(centre + half * unit) - at_centre for unit in np.eye(len(low))]
+    return np.column_stack([*slopes, at_centre])
+
+
+def region_samples(net, box) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """Arrival times, inputs and outputs of the stored samples inside ``box``, oldest first."""
+    tree, (low, high) = net.tree, box
+    slots = sorted(
+        (s for slots in tree.bins.values() for s in slots),
+        key=lambda s: tree.sample_time[s],
+    )
+    inside = [
+        s
+        for s in slots
+        if np.all(tree.sample_x[s] >= low)
+        and np.all((tree.sample_x[s] < high) | ((tree.sample_x[s] == high) & (high == tree.high)))
+    ]
+    times = [int(tree.sample_time[s]) for s in inside]
+    return times, tree.sample_x[inside], tree.sample_y[inside]
+
+
+def small_net(
+    seed, **extra
+) -> tuple[NestedNetwork, ReferenceNestedNetwork, np.ndarray, np.ndarray]:
+    """A 2-input net and its geometry twin, and a zooming stream for it."""
+    rng = np.random.default_rng(seed)
+    low = rng.uniform(-5, 5, 2)
+    high = low + rng.uniform(0.5, 5, 2)
+    settings_ = dict(max_depth=5, min_samples_split=3, split_threshold_relative=1e-4)
+    settings_.update(extra)
+    net = NestedNetwork(low=low, high=high, n_outputs=2, chop=False, **settings_)
+    geometry = ReferenceNestedNetwork(low=low, high=high, n_outputs=2, max_depth=5)
+    centre = rng.uniform(low, high)
+    radius = (high - low) * 2.0 ** -np.linspace(0, 5, 300)[:, None]
+    x = centre + radius * rng.uniform(-1, 1, (300, 2))
+    unit = (np.clip(x, low, high) - low) / (high - low)
+    y = np.sin(8 * unit @ rng.normal(size=(2, 2))) + 0.01 * rng.normal(size=(300, 2))
+    return net, geometry, x, y
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([1.0, 100.0]), st.sampled_from([1.0, 0.98]))
+def test_a_new_child_is_its_parents_function_refitted_on_its_samples(seed, variance, forgetting):
+    """At birth a child is the ridge fit on its subspace's samples *towards its parent's map*
+    (the same function, in the child's coordinates) with penalty 1 / prior_variance."""
+    net, geometry, x, y = small_net(seed, prior_variance=variance, forgetting=forgetting)
+    births = 0
+    for xi, yi in zip(x, y, strict=True):
+        before = set(net.tree.live_nodes())
+        net.learn_one(xi, yi)
+        born = set(net.tree.live_nodes()) - before
+        if not born:
+            continue
+        (child,) = born
+        tree = net.tree
+        parent = tree.parent[child]
+        box = geometry.box(tuple(index_path(tree.prefix[child], tree.depth[child], 2)))
+        model = tree.model
+        prior = as_map(lambda p, model=model, parent=parent: model.predict(parent, p), box)
+        _, inputs, outputs = region_samples(net, box)
+        expected = ridge(local_features(box, inputs), outputs, prior, variance)
+        got = as_map(lambda p, model=model, child=child: model.predict(child, p), box)
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
+        births += 1
+    event(f"births: {min(births, 10)}{'+' if births >= 10 else ''}")
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.integers(1, 3),
+    st.integers(1, 60),
+    st.integers(0, 2**32 - 1),
+    st.sampled_from([0.9, 0.97, 0.995]),
+    st.sampled_from([1.0, 100.0]),
+)
+def test_forgetting_weights_samples_geometrically(n_inputs, count, seed, forgetting, variance):
+    """One node with forgetting lam: the sample learned k samples ago weighs lam^k and the
+    prior lam^T (closed form of exponentially weighted RLS)."""
+    rng = np.random.default_rng(seed)
+    low = rng.uniform(-10, 10, n_inputs)
+    high = low + rng.uniform(0.1, 10, n_inputs)
+    kwargs = dict(low=low, high=high, n_outputs=2, split_threshold=np.inf, chop=False)
+    net = NestedNetwork(**kwargs, forgetting=forgetting, prior_variance=variance)
+    x = rng.uniform(low, high, (count, n_inputs))
+    y = x @ rng.normal(size=(n_inputs, 2)) + rng.normal(size=(count, 2))
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    ages = np.arange(count - 1, -1, -1)
+    expected = ridge(
+        local_features((low, high), x),
+        y,
+        np.zeros((2, n_inputs + 1)),
+        variance,
+        weights=forgetting**ages,
+        prior_weight=forgetting**count,
+    )
+    np.testing.assert_allclose(net.tree.model.weights(0), expected, rtol=1e-8, atol=1e-8)
+
+
+def test_forgetting_is_used():
+    """Metamorphic: after a change, a forgetting node is nearer the new function."""
+    x = np.linspace(0, 1, 200)[:, None]
+    y = np.where(np.arange(200)[:, None] < 100, 1.0, -1.0)
+    predictions = {}
+    for forgetting in (1.0, 0.9):
+        net = NestedNetwork(
+            low=[0],
+            high=[1],
+            n_outputs=1,
+            split_threshold=np.inf,
+            chop=False,
+            forgetting=forgetting,
+        )
+        for xi, yi in zip(x, y, strict=True):
+            net.learn_one(xi, yi)
+        predictions[forgetting] = net.predict_one(np.array([1.0]))[0]
+    assert abs(predictions[0.9] + 1) < 0.05 < abs(predictions[1.0] + 1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 3), st.floats(0, 1))
+def test_a_chop_keeps_the_post_onset_samples_and_refits_the_node_on_them(seed, depth, fraction):
+    """Manual chop: the node's region keeps exactly its samples after the onset, and the
+    node is the ridge fit on them from its own map (penalty 1 / prior_variance)."""
+    net, geometry, x, y = small_net(seed)
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    tree, point = net.tree, x[-1]
+    path = tree.path(tree.bin_key(np.clip(point, tree.low, tree.high).tolist()))
+    node = path[min(depth, len(path) - 1)]
+    box = geometry.box(tuple(index_path(tree.prefix[node], tree.depth[node], 2)))
+    onset = int(fraction * tree.time)
+    times, inputs, outputs = region_samples(net, box)
+    keep = np.array(times) > onset
+    old_map = as_map(lambda p: tree.model.predict(node, p), box)
+    chop_event = net.chop(point, depth=depth, onset=onset)
+    assert chop_event["samples_dropped"] == int(np.sum(~keep))
+    assert region_samples(net, box)[0] == [t for t, k in zip(times, keep, strict=True) if k]
+    expected = ridge(local_features(box, inputs[keep]), outputs[keep], old_map, 100.0)
+    got = as_map(lambda p: tree.model.predict(node, p), box)
+    np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
+    assert tree.live_nodes() == sorted({*tree.live_nodes()} - set(tree.subtree(node)))
+    assert tree.subtree(node) == []
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([-6, -2, 3, 10]))
+def test_the_relative_split_level_is_scale_invariant_in_the_outputs(seed, exponent):
+    """Multiplying every output by c = 2^k changes no split (exact in binary arithmetic)
+    and multiplies every prediction by c."""
+    scale = 2.0**exponent
+    nets = []
+    for factor in (1.0, scale):
+        net, _, x, y = small_net(seed)
+        for xi, yi in zip(x, y, strict=True):
+            net.learn_one(xi, factor * yi)
+        nets.append(net)
+    assert fast_nodes(nets[0]) == fast_nodes(nets[1])
+    assert fast_bins(nets[0]) == fast_bins(nets[1])
+    assert nets[0].stats()["n_splits"] > 0
+    for point in x[::10]:
+        assert np.array_equal(scale * nets[0].predict_one(point), nets[1].predict_one(point))
+
+
+@pytest.mark.parametrize("n_inputs", [1, 2, 5])
+def test_documented_min_samples_split_default(n_inputs):
+    net = NestedNetwork(low=np.zeros(n_inputs), high=np.ones(n_inputs), n_outputs=1)
+    assert net.tree.min_samples_split == 2 * (n_inputs + 1)
+
+
+def readme_nested_defaults() -> dict[str, str]:
+    """The nested network's hyperparameter table in README.md: name -> default text."""
+    text = (Path(__file__).parents[2] / "README.md").read_text()
+    table = text[text.index("| `max_depth` | 6 |") :].split("\n\n")[0]
+    rows = {}
+    for line in table.splitlines():
+        names, default = line.split(" | ")[:2]
+        names = [n.strip(" `|") for n in names.split(",")]
+        defaults = [d.strip(" `") for d in default.split(",")]
+        rows.update(zip(names, defaults if len(defaults) == len(names) else [default], strict=True))
+    return rows
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="README's detector defaults (0.5, 50.0, 10.0) are not the code's (0.75, 150.0, "
+    "5.0); the learners section is not this test's to edit (reported to the lead)",
+)
+def test_readme_table_of_nested_defaults_is_the_code():
+    parameters = inspect.signature(NestedNetwork).parameters
+    rows = readme_nested_defaults()
+    assert len(rows) >= 15
+    for name, text in rows.items():
+        default = parameters[name].default
+        documented = None if text == "None" else True if text == "True" else float(text)
+        assert documented == default, f"{name}: README says {text}, the code {default}"
