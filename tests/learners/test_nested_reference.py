@@ -23,6 +23,7 @@ from hypothesis import event, given, reject, settings
 from hypothesis import strategies as st
 
 from learners.nested import NestedNetwork
+from tests.conftest import examples
 from tests.learners.reference_nested import NearTie, ReferenceNestedNetwork
 
 # -- views of the fast tree through its documented encoding ---------------------------
@@ -192,7 +193,7 @@ def report_coverage(net, reference, deepest) -> None:
     event(f"forgetting < 1: {net.forgetting < 1}")
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(configurations(), st.lists(segment, min_size=2, max_size=7), st.integers(0, 2**32 - 1))
 def test_nested_equals_the_reference_on_scripted_streams(config, segments, seed):
     try:
@@ -286,7 +287,7 @@ def small_net(
     return net, geometry, x, y
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=examples(20), deadline=None)
 @given(st.integers(0, 2**32 - 1), st.sampled_from([1.0, 100.0]), st.sampled_from([1.0, 0.98]))
 def test_a_new_child_is_its_parents_function_refitted_on_its_samples(seed, variance, forgetting):
     """At birth a child is the ridge fit on its subspace's samples *towards its parent's map*
@@ -313,7 +314,7 @@ def test_a_new_child_is_its_parents_function_refitted_on_its_samples(seed, varia
     event(f"births: {min(births, 10)}{'+' if births >= 10 else ''}")
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(
     st.integers(1, 3),
     st.integers(1, 60),
@@ -365,7 +366,7 @@ def test_forgetting_is_used():
     assert abs(predictions[0.9] + 1) < 0.05 < abs(predictions[1.0] + 1)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(0, 3), st.floats(0, 1))
 def test_a_chop_keeps_the_post_onset_samples_and_refits_the_node_on_them(seed, depth, fraction):
     """Manual chop: the node's region keeps exactly its samples after the onset, and the
@@ -391,7 +392,7 @@ def test_a_chop_keeps_the_post_onset_samples_and_refits_the_node_on_them(seed, d
     assert tree.subtree(node) == []
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=examples(20), deadline=None)
 @given(st.integers(0, 2**32 - 1), st.sampled_from([-6, -2, 3, 10]))
 def test_the_relative_split_level_is_scale_invariant_in_the_outputs(seed, exponent):
     """Multiplying every output by c = 2^k changes no split (exact in binary arithmetic)

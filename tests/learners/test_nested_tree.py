@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
 from learners.nested import NestedFeedForward, NestedNetwork
+from tests.conftest import examples
 
 # -- brute-force views of the tree, with their own geometry ------------------------------
 #
@@ -212,7 +213,7 @@ def tree_fingerprint(net) -> tuple:
 # -- properties -------------------------------------------------------------------------
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(configurations(), st.integers(0, 2**32 - 1), st.integers(20, 300))
 def test_tree_invariants_after_a_stream(config, seed, count):
     net = make(config)
@@ -225,7 +226,7 @@ def test_tree_invariants_after_a_stream(config, seed, count):
     assert net.stats()["n_clipped"] == np.sum(np.any((x < net.tree.low) | (x > net.tree.high), 1))
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=examples(30), deadline=None)
 @given(configurations(), st.integers(0, 2**32 - 1))
 def test_tree_lookup_equals_brute_force_and_predictions_are_finite(config, seed):
     net = make(config, chop=False)
@@ -250,7 +251,7 @@ def test_tree_lookup_equals_brute_force_and_predictions_are_finite(config, seed)
         assert prediction.shape == (config[2],) and np.all(np.isfinite(prediction))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(
     st.integers(1, 4),
     st.integers(1, 3),
@@ -284,7 +285,7 @@ def test_tree_single_node_equals_batch_ridge(n_inputs, n_outputs, count, seed, p
     np.testing.assert_allclose(net.predict_one(probe), expected, rtol=1e-6, atol=1e-6)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples(15), deadline=None)
 @given(config=configurations(), seed=st.integers(0, 2**32 - 1), feed_forward=st.booleans())
 def test_tree_save_load_round_trips_and_same_seed_same_tree(
     config, seed, feed_forward, tmp_path_factory
@@ -349,7 +350,7 @@ def check_chop(net, point, depth, onset) -> None:
         assert np.array_equal(remaining[key], row)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(configurations(), st.integers(0, 2**32 - 1), st.integers(0, 4), st.floats(0, 1))
 def test_tree_chop_removes_subtree_and_old_samples_only(config, seed, depth, onset_fraction):
     net = make(config, chop=False)
@@ -415,4 +416,4 @@ class NestedNetworkLife(RuleBasedStateMachine):
 
 
 TestTreeLife = NestedNetworkLife.TestCase
-TestTreeLife.settings = settings(max_examples=60, stateful_step_count=25, deadline=None)
+TestTreeLife.settings = settings(max_examples=examples(60), stateful_step_count=25, deadline=None)

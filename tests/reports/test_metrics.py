@@ -13,6 +13,7 @@ from reports import metrics, tables
 from reports.metrics import RecoveryCriterion
 from reports.statistics import summarize
 from testbed.records import CellResult, TrialRecord
+from tests.conftest import examples
 
 W = 25
 # Binary fractions so sums are exact and "exactly the known regret" means ==.
@@ -238,7 +239,7 @@ def recovery_cases(draw):
     return e3, samples, cpu, criterion, case
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(recovery_cases())
 def test_recovery_matches_the_docstring_brute_force(case):
     e3, samples, cpu, criterion, where = case
@@ -317,7 +318,7 @@ def chop_records(draw):
     return np.array(chops), drifts, n, draw(st.sampled_from([1, 5, W]))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(chop_records())
 def test_chop_metrics_match_the_docstring_brute_force(record):
     chops, drifts, n, window = record
@@ -343,7 +344,7 @@ def test_chop_metrics_match_the_docstring_brute_force(record):
         )
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(100), deadline=None)
 @given(st.lists(grid_errors, min_size=1, max_size=80), st.data())
 def test_tracking_excess_includes_its_end_trial(values, data):
     e3 = np.array(values)
@@ -382,7 +383,7 @@ def drifted_curves(draw):
     return e3, onset, tau
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(drifted_curves(), st.lists(errors, max_size=40))
 def test_t_rec_is_invariant_to_shifting_trial_indices(case, prefix):
     e3, onset, tau = case
@@ -399,7 +400,7 @@ def test_t_rec_is_invariant_to_shifting_trial_indices(case, prefix):
     )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(drifted_curves(), st.integers(-6, 6))
 def test_scaling_errors_scales_regret(case, exponent):
     # A change of unit (errors and the absolute tolerance delta scaled alike) must scale
@@ -417,7 +418,7 @@ def test_scaling_errors_scales_regret(case, exponent):
     assert b.peak_excess == a.peak_excess * scale
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=examples(80), deadline=None)
 @given(
     st.lists(
         st.tuples(st.integers(0, 200), st.booleans()),
