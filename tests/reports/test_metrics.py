@@ -435,3 +435,107 @@ def test_adding_an_early_recovered_seed_never_increases_the_median(seeds, data):
     early = data.draw(st.integers(0, ceiling))
     after = summarize([*values, float(early)], [*censored, False]).median
     assert after <= before
+
+
+# -- the small per-trial readers, each against its docstring ---------------------------
+
+
+def _trials(stats_list, events_list=None, moves=None, cpu=None) -> CellResult:
+    n = len(stats_list)
+    events_list = events_list or [[] for _ in range(n)]
+    moves = moves or [None] * n
+    cpu = cpu or [0.0] * n
+    trials = [
+        TrialRecord(
+            trial=i,
+            errors=[1e-3],
+            moves_to_precision=moves[i],
+            sensed_success=True,
+            lost_steps=0,
+            failure=None,
+            samples_learned=1,
+            total_samples=i + 1,
+            learner_cpu_s=cpu[i],
+            stats=stats_list[i],
+            events=events_list[i],
+        )
+        for i in range(n)
+    ]
+    return CellResult("s", "scenario", "nested", 0, "h", {}, 0, [], trials)
+
+
+@pytest.mark.parametrize(
+    ("event", "chop"),
+    [
+        ({"kind": "chop"}, True),
+        ({"kind": "Chop-Down"}, True),
+        ({"kind": "chop_down"}, True),
+        ({"kind": "merge"}, True),
+        ({"type": "chop-down"}, True),
+        ({"type": "split", "nodes_removed": 3}, False),
+        ({"kind": "split"}, False),
+        ({"samples_dropped": 0}, True),
+        ({"nodes_removed": 0}, True),
+        ({"sample": 4, "depth": 1}, False),
+    ],
+)
+def test_is_chop_reads_kind_type_and_the_nested_record(event, chop):
+    assert metrics.is_chop(event) is chop
+
+
+def test_chops_per_trial_counts_chop_events_only():
+    chop, split = {"kind": "chop"}, {"kind": "split"}
+    cell = _trials([{}] * 3, events_list=[[chop, chop, split], [], [split]])
+    counts = metrics.chops_per_trial(cell.trials)
+    assert counts.tolist() == [2, 0, 0] and counts.dtype.kind == "i"
+    assert metrics.learner_chops(cell)
+    assert metrics.learner_chops(_trials([{}, {"n_chops": 0.0}]))  # a chopping learner
+    assert not metrics.learner_chops(_trials([{}, {"n_nodes": 1.0}], [[split], []]))
+
+
+def test_moves_success_and_stat_series_read_missing_values_as_nan():
+    cell = _trials([{"n_nodes": 3}, {"n_nodes": "many"}, {}], moves=[2, None, 21])
+    assert np.array_equal(metrics.moves_to_precision(cell), [2, math.nan, 21], equal_nan=True)
+    series = metrics.stat_series(cell, "n_nodes")
+    assert series.dtype == float and np.array_equal(series, [3, math.nan, math.nan], equal_nan=True)
+    assert metrics.success_rate(np.array([5.0])) == 1.0
+    assert math.isnan(metrics.success_rate(np.array([])))
+    assert metrics.success_rate(np.array([math.nan])) == 0.0
+
+
+def test_max_depth_reads_max_depth_or_the_deepest_populated_level():
+    cell = _trials(
+        [
+            {"nodes_depth_0": 1, "nodes_depth_3": 2, "nodes_depth_4": 0},
+            {"nodes_depth_0": 1, "nodes_depth_1": 5, "nodes_depth_x": 9},
+            {"max_depth": 2.0, "nodes_depth_5": 1},
+            {"n_nodes": 1.0},
+        ]
+    )
+    assert metrics.max_depth(cell) == 3.0
+    assert metrics.max_depth(_trials([cell.trials[2].stats])) == 2.0
+    assert metrics.max_depth(_trials([cell.trials[1].stats])) == 1.0
+    assert math.isnan(metrics.max_depth(_trials([{"n_nodes": 1.0}, {"nodes_depth_2": 0}])))
+
+
+def test_cumulative_cpu_and_e3_curve():
+    cell = _trials([{}] * 3, cpu=[0.25, 0.5, 0.0])
+    assert metrics.cumulative_cpu(cell).tolist() == [0.25, 0.75, 0.75]
+    cell.trials[1].errors = []
+    cell.trials[2].errors = [4e-3, 3e-3, 2e-3, 1e-3]
+    curve = metrics.e3_curve(cell)
+    assert curve.dtype == float and np.isnan(curve[1]) and curve[2] == 2e-3
+
+
+@settings(max_examples=examples(100), deadline=None)
+@given(st.lists(grid_errors, max_size=40), st.integers(1, 9))
+def test_rolling_centered_median_matches_brute_force(values, width):
+    got = metrics.rolling_centered_median(np.array(values, dtype=float), width)
+    half = width // 2
+    for i in range(len(values)):
+        window = [v for v in values[max(0, i - half) : i + half + 1] if not math.isnan(v)]
+        if window:
+            assert got[i] == float(np.median(window))
+        else:
+            assert math.isnan(got[i])
+    assert len(got) == len(values)
