@@ -32,7 +32,7 @@ mutation: $(STAMP)
 	HYPOTHESIS_PROFILE=mutation $(BIN)/mutmut run --max-children $(MUTATION_JOBS) $(MUTANTS)
 	$(BIN)/mutmut export-cicd-stats
 	$(BIN)/python -c "import json; s = json.load(open('mutants/mutmut-cicd-stats.json')); \
-	killed = s['killed'] + s['timeout']; tested = s['total'] - s['skipped']; \
+	killed = s['killed'] + s['timeout']; tested = killed + s['survived'] + s['no_tests'] + s['suspicious']; \
 	print(f'mutation score: {killed} of {tested} killed ({100 * killed / max(tested, 1):.1f} %)', s)"
 	@echo "survivors (mutmut show NAME for the diff):"
 	$(BIN)/mutmut results
