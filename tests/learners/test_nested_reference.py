@@ -430,11 +430,6 @@ def readme_nested_defaults() -> dict[str, str]:
     return rows
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="README's detector defaults (0.5, 50.0, 10.0) are not the code's (0.75, 150.0, "
-    "5.0); the learners section is not this test's to edit (reported to the lead)",
-)
 def test_readme_table_of_nested_defaults_is_the_code():
     parameters = inspect.signature(NestedNetwork).parameters
     rows = readme_nested_defaults()
