@@ -16,10 +16,10 @@ The contract, as the reference reads it:
   of the depth j-1 box. A bin is a depth-D cell holding a stored sample.
 - Nodes map ``x`` by ``W [z; 1]`` in local coordinates ``z = (x - centre) / half_width`` of
   their box. A node's map is the ridge solution of its history: a prior map ``W0`` with
-  penalty ``1 / prior_variance`` plus the samples fitted in one batch when the node was
-  (re)started, then every sample routed through it since, learned by RLS with forgetting
-  ``lam`` (the sample learned k steps ago weighs ``lam^k``; the batch and the prior weigh
-  ``lam^K`` after K online samples).
+  penalty ``1 / prior_variance``, the samples fitted in one batch when the node was
+  (re)started (oldest first), then every sample routed through it since, all weighted as
+  RLS with forgetting ``lam`` weighs them: a sample followed by k others weighs ``lam^k``,
+  the prior ``lam^(all samples)``.
 - A child starts from its parent's map as the same function, P = v I, then is fitted on the
   stored samples of its subspace. Its root starts from the zero map.
 - Split. The prequential error (squared, summed over outputs, of the deepest node's
@@ -178,13 +178,13 @@ class ReferenceNestedNetwork:
         times = node.batch + node.online
         if not times:
             return node.prior.copy()
-        # Weight of each sample in the least-squares sum: lam^(online samples after it),
-        # the batch and the prior all weigh lam^(online samples).
-        ages = [len(node.online)] * len(node.batch) + list(range(len(node.online) - 1, -1, -1))
-        weights = self.forgetting ** np.array(ages, dtype=float)
+        # Exponentially weighted least squares over the node's history in arrival order (the
+        # batch first, as if learned one by one at the restart): the sample j samples before
+        # the newest weighs lam^j, the prior lam^(all samples).
+        weights = self.forgetting ** np.arange(len(times) - 1, -1, -1, dtype=float)
         phi = self.features(path, np.array([self.log[t].x for t in times]))
         residual = np.array([self.log[t].y for t in times]) - phi @ node.prior.T
-        prior_weight = self.forgetting ** len(node.online)
+        prior_weight = self.forgetting ** len(times)
         precision = prior_weight * np.eye(len(phi[0])) / self.prior_variance
         precision += (phi * weights[:, None]).T @ phi
         moment = (phi * weights[:, None]).T @ residual
@@ -294,6 +294,7 @@ class ReferenceNestedNetwork:
         self.nodes[path] = ReferenceNode(path, prior, kept, self.time)
         event = {
             "sample": self.time,
+            "onset": onset,
             "depth": len(path),
             "nodes_removed": len(removed),
             "samples_dropped": dropped,

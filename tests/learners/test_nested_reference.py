@@ -99,6 +99,7 @@ def configurations(draw):
         prior_variance=draw(st.sampled_from([1.0, 100.0])),
         forgetting=draw(st.sampled_from([1.0, 1.0, 0.995, 0.97])),
         max_samples=draw(st.one_of(st.integers(8, 60), st.just(100_000))),
+        core=draw(st.sampled_from(["compiled", "numpy"])),  # the fast learner's two cores
     )
     function = dict(
         amplitude=amplitude,
@@ -145,7 +146,8 @@ def drive(config, segments, seed):
     """Run one script on both learners, comparing them; returns (net, reference)."""
     low, high, n_outputs, hyperparameters, function = config
     net = NestedNetwork(low=low, high=high, n_outputs=n_outputs, chop=False, **hyperparameters)
-    reference = ReferenceNestedNetwork(low=low, high=high, n_outputs=n_outputs, **hyperparameters)
+    shared = {k: v for k, v in hyperparameters.items() if k != "core"}
+    reference = ReferenceNestedNetwork(low=low, high=high, n_outputs=n_outputs, **shared)
     rng = np.random.default_rng(seed)
     coefficients = rng.normal(size=(len(low), n_outputs))
     amplitude, frequency = function["amplitude"], function["frequency"]
@@ -191,6 +193,7 @@ def report_coverage(net, reference, deepest) -> None:
     event(f"chop removed nodes: {any(e['nodes_removed'] for e in net.events)}")
     event(f"samples evicted: {reference.time > net.max_samples}")
     event(f"forgetting < 1: {net.forgetting < 1}")
+    event(f"core: {type(net.tree).__name__}")
 
 
 @settings(max_examples=examples(60), deadline=None)
@@ -214,6 +217,7 @@ def test_reference_script_reaches_depth_6_and_chops():
         prior_variance=100.0,
         forgetting=0.995,
         max_samples=100_000,
+        core="compiled",
     )
     function = dict(amplitude=1.0, frequency=12.0, noise=0.01)
     config = (np.zeros(2), np.ones(2), 1, hyperparameters, function)
@@ -307,7 +311,15 @@ def test_a_new_child_is_its_parents_function_refitted_on_its_samples(seed, varia
         model = tree.model
         prior = as_map(lambda p, model=model, parent=parent: model.predict(parent, p), box)
         _, inputs, outputs = region_samples(net, box)
-        expected = ridge(local_features(box, inputs), outputs, prior, variance)
+        ages = np.arange(len(inputs) - 1, -1, -1)  # fitted as RLS would learn them, in order
+        expected = ridge(
+            local_features(box, inputs),
+            outputs,
+            prior,
+            variance,
+            weights=forgetting**ages,
+            prior_weight=forgetting ** len(inputs),
+        )
         got = as_map(lambda p, model=model, child=child: model.predict(child, p), box)
         np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
         births += 1
@@ -430,11 +442,18 @@ def readme_nested_defaults() -> dict[str, str]:
     return rows
 
 
+def parse_default(text: str):
+    if text in ("None", "True", "False"):
+        return {"None": None, "True": True, "False": False}[text]
+    if text.startswith('"'):
+        return text.strip('"')
+    return float(text)
+
+
 def test_readme_table_of_nested_defaults_is_the_code():
     parameters = inspect.signature(NestedNetwork).parameters
     rows = readme_nested_defaults()
     assert len(rows) >= 15
     for name, text in rows.items():
         default = parameters[name].default
-        documented = None if text == "None" else True if text == "True" else float(text)
-        assert documented == default, f"{name}: README says {text}, the code {default}"
+        assert parse_default(text) == default, f"{name}: README says {text}, the code {default}"

@@ -7,6 +7,7 @@ nodes by brute-force scans over all nodes.
 
 from __future__ import annotations
 
+import copy
 import itertools
 import pickle
 
@@ -145,6 +146,64 @@ def check_invariants(net) -> None:
     assert stats["n_bins"] == len(tree.bins)
 
 
+def learn_checking_automatic_chops(net, x, y) -> None:
+    """Learn one sample; when it set off a chop, check what was cut and kept: the chop
+    event's node is on the sample's path at the event's depth, it has no subtree left,
+    ``samples_dropped`` counts exactly its region's samples up to the event's ``onset``
+    (those and no others are gone), its detector is fresh and it was refitted on the kept
+    samples from its map at the chop."""
+    tree, n_events = net.tree, len(net.events)
+    stored = {
+        int(tree.sample_time[s]): tree.sample_x[s].copy() for b in tree.bins.values() for s in b
+    }
+    xc = np.clip(x, tree.low, tree.high)
+    path = tree.path(tree.bin_key(xc.tolist()))
+    maps = {m: (tree.model.weights(m).copy(), tree.model.covariance(m).copy()) for m in path}
+    subtree_sizes = {m: len(tree.subtree(m)) for m in path}
+    net.learn_one(x, y)
+    if len(net.events) == n_events:
+        return
+    (chop,) = net.events[n_events:]
+    time, onset = tree.time, chop["onset"]
+    assert chop["sample"] == time and 0 <= onset < time
+    node = path[chop["depth"]]
+    assert tree.depth[node] == chop["depth"] and tree.subtree(node) == []
+    assert chop["nodes_removed"] == subtree_sizes[node]
+    stored[time] = xc
+    stored = {t: v for t, v in stored.items() if t > time - tree.max_samples}
+    box = own_box(tree, index_path(tree.prefix[node], tree.depth[node], tree.n_inputs))
+    region = {t for t, v in stored.items() if contains(*box, v, tree.high)}
+    assert chop["samples_dropped"] == sum(t <= onset for t in region)
+    now = {int(tree.sample_time[s]) for b in tree.bins.values() for s in b}
+    assert now == set(stored) - {t for t in region if t <= onset}
+    fresh = copy.deepcopy(tree.detectors)
+    fresh.reset(node, time)
+    for name in ("state", "reference", "seen"):
+        assert np.array_equal(getattr(tree.detectors, name)[node], getattr(fresh, name)[node])
+    # The map at the chop: the one before this sample plus its RLS step.
+    weights, covariance = maps[node]
+    lam = net.forgetting
+    phi = np.append((xc - 0.5 * (box[0] + box[1])) / (0.5 * (box[1] - box[0])), 1.0)
+    precision = lam * np.linalg.inv(covariance) + np.outer(phi, phi)
+    at_chop = weights + np.outer(y - weights @ phi, np.linalg.solve(precision, phi))
+    kept = sorted(t for t in region if t > onset)
+    slots = {int(tree.sample_time[s]): s for b in tree.bins.values() for s in b}
+    inputs = np.array([tree.sample_x[slots[t]] for t in kept]).reshape(-1, tree.n_inputs)
+    outputs = np.array([tree.sample_y[slots[t]] for t in kept]).reshape(-1, tree.n_outputs)
+    features = np.hstack(
+        [(inputs - 0.5 * (box[0] + box[1])) / (0.5 * (box[1] - box[0])), np.ones((len(kept), 1))]
+    )
+    ages = lam ** np.arange(len(kept) - 1, -1, -1)
+    weighted = features * ages[:, None]
+    m = tree.n_inputs + 1
+    prec = lam ** len(kept) * np.eye(m) / net.prior_variance + weighted.T @ features
+    expected = at_chop + np.linalg.solve(prec, weighted.T @ (outputs - features @ at_chop.T)).T
+    np.testing.assert_allclose(
+        tree.model.weights(node), expected, rtol=1e-7, atol=1e-7 * (1 + np.abs(expected).max())
+    )
+    event(f"automatic chop at depth {chop['depth']}")
+
+
 # -- strategies -------------------------------------------------------------------------
 
 
@@ -220,7 +279,7 @@ def test_tree_invariants_after_a_stream(config, seed, count):
     rng = np.random.default_rng(seed)
     x, y = stream(rng, net.tree, config[2], count)
     for xi, yi in zip(x, y, strict=True):
-        net.learn_one(xi, yi)
+        learn_checking_automatic_chops(net, xi, yi)
     check_invariants(net)
     assert net.tree.threshold() == pytest.approx(own_threshold(net, y), rel=1e-9)
     assert net.stats()["n_clipped"] == np.sum(np.any((x < net.tree.low) | (x > net.tree.high), 1))
@@ -384,7 +443,7 @@ class NestedNetworkLife(RuleBasedStateMachine):
         x = sample_inputs(self.rng, tree, count)
         y = np.sin(3 * ((x - tree.low) / (tree.high - tree.low)) @ self.coefficients)
         for xi, yi in zip(x, y, strict=True):
-            self.net.learn_one(xi, yi)
+            learn_checking_automatic_chops(self.net, xi, yi)
 
     @rule()
     def predict(self):
@@ -393,7 +452,9 @@ class NestedNetworkLife(RuleBasedStateMachine):
         node = brute_force_deepest(tree, point)
         prediction = self.net.predict_one(point)
         assert np.all(np.isfinite(prediction))
-        assert np.array_equal(prediction, tree.model.predict(node, point))
+        # The deepest node's map (to rounding: the compiled core sums in its own order).
+        expected = tree.model.predict(node, point)
+        np.testing.assert_allclose(prediction, expected, rtol=1e-12, atol=1e-12)
 
     @precondition(lambda self: self.net.tree.time > 0)
     @rule(depth=st.integers(0, 4), onset_fraction=st.floats(0, 1))
@@ -417,3 +478,26 @@ class NestedNetworkLife(RuleBasedStateMachine):
 
 TestTreeLife = NestedNetworkLife.TestCase
 TestTreeLife.settings = settings(max_examples=examples(60), stateful_step_count=25, deadline=None)
+
+
+@settings(max_examples=examples(6), deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 2.0]), st.sampled_from([1.0, 0.99]))
+def test_automatic_chops_cut_keep_and_restart_as_documented(seed, offset, forgetting):
+    """An abrupt change after a stationary phase, in bursts like reach trials: every
+    automatic chop is checked (``learn_checking_automatic_chops``)."""
+    rng = np.random.default_rng(seed)
+    net = NestedNetwork(
+        low=np.zeros(2), high=np.ones(2), n_outputs=2, max_depth=4, forgetting=forgetting
+    )
+    coefficients = rng.normal(size=(2, 2))
+    for burst in range(160):
+        centre = rng.uniform(0, 1, 2)
+        x = np.clip(centre + 0.05 * rng.normal(size=(10, 2)), 0, 1)
+        y = np.sin(3 * x @ coefficients) + 0.01 * rng.normal(size=(10, 2))
+        if burst >= 80:  # the change: outputs negated and shifted
+            y = offset - 2 * y
+        for xi, yi in zip(x, y, strict=True):
+            learn_checking_automatic_chops(net, xi, yi)
+    event(f"automatic chops: {min(len(net.events), 5)}")
+    assert net.events and all(e["sample"] > 800 for e in net.events)
+    check_invariants(net)
