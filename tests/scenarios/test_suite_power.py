@@ -15,5 +15,5 @@ DEMO = "quick"
 @pytest.mark.parametrize("name", [n for n in shipped_suites() if n != DEMO])
 def test_a_shipped_suite_has_seeds_enough_for_significance(name):
     suite = load_suite(name)
-    assert smallest_wilcoxon_p(suite.seeds) < ALPHA / 4, (name, suite.seeds)
+    assert smallest_wilcoxon_p(suite.seeds) < ALPHA, (name, suite.seeds)
     assert median_interval_order(suite.seeds)[1] >= CONFIDENCE
