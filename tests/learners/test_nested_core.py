@@ -24,6 +24,7 @@ from learners.nested_core import CompiledTree
 from learners.nested_tree import NestedTree
 
 TOLERANCE = 1e-12
+DETECTOR_TOLERANCE = 1e-9
 TOLERANCE_FORGETTING = 1e-10
 
 
@@ -45,11 +46,19 @@ def assert_same_tree(compiled, reference, tolerance=TOLERANCE) -> None:
         other = b.node_of_key[key]
         assert close(a.model.state[node], b.model.state[other], tolerance)
         if a.detectors is not None:
+            # The detectors' running sums of log errors accumulate rounding over every
+            # sample (summed in another order by the kernel): equal to DETECTOR_TOLERANCE
+            # relative, while maps and predictions stay at TOLERANCE.
             scale = max(1.0, float(np.max(np.abs(b.detectors.state))))
-            assert close(a.detectors.state[node], b.detectors.state[other], tolerance, scale)
+            assert close(
+                a.detectors.state[node], b.detectors.state[other], DETECTOR_TOLERANCE, scale
+            )
             scale = max(1.0, float(np.max(np.abs(b.detectors.reference))))
             assert close(
-                a.detectors.reference[node], b.detectors.reference[other], tolerance, scale
+                a.detectors.reference[node],
+                b.detectors.reference[other],
+                DETECTOR_TOLERANCE,
+                scale,
             )
             assert np.array_equal(a.detectors.seen[node], b.detectors.seen[other])
         for index in range(a.n_children):
