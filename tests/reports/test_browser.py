@@ -101,6 +101,13 @@ def chromium(*arguments: str, profile: Path) -> subprocess.CompletedProcess:
     return subprocess.run(command, capture_output=True, text=True, timeout=180)
 
 
+# The probe reports after the page's load event. On a loaded machine a heavy page (the
+# Meshcat replay's WebGL on SwiftShader) once missed a 20 s virtual-time budget in CI while
+# passing alone, so a missing result is retried with a doubled budget; a page that never
+# loads still fails, with the last attempt's stderr.
+PROBE_ATTEMPTS = 3
+
+
 def probe(page: Path, workdir: Path, budget_ms: int = 15000) -> dict:
     """Open a probed copy of ``page`` (next to it, so relative links resolve alike)."""
     text = page.read_text(encoding="utf-8")
@@ -109,16 +116,21 @@ def probe(page: Path, workdir: Path, budget_ms: int = 15000) -> dict:
     probed = page.with_name(f".probed-{page.name}")
     probed.write_text(text[: head.end()] + PROBE + text[head.end() :], encoding="utf-8")
     try:
-        dom = chromium(
-            f"--virtual-time-budget={budget_ms}",
-            "--dump-dom",
-            probed.as_uri(),
-            profile=workdir / f"profile-{page.stem}",
-        )
+        for attempt in range(PROBE_ATTEMPTS):
+            dom = chromium(
+                f"--virtual-time-budget={budget_ms * 2**attempt}",
+                "--dump-dom",
+                probed.as_uri(),
+                profile=workdir / f"profile-{page.stem}-{attempt}",
+            )
+            match = re.search(r"__PROBE_RESULT__(.*?)__PROBE_RESULT__", dom.stdout, re.DOTALL)
+            if match:
+                break
     finally:
         probed.unlink()
-    match = re.search(r"__PROBE_RESULT__(.*?)__PROBE_RESULT__", dom.stdout, re.DOTALL)
-    assert match, f"no probe result; chromium stderr:\n{dom.stderr[-3000:]}"
+    assert match, (
+        f"no probe result in {PROBE_ATTEMPTS} attempts; last chromium stderr:\n{dom.stderr[-3000:]}"
+    )
     result = json.loads(html.unescape(match.group(1)))
     result["missing_files"] = [
         href for href in result["relative"] if not (page.parent / href.split("#")[0]).exists()
