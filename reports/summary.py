@@ -106,6 +106,15 @@ def _matrix(
     )
 
 
+def _margin(trials: float) -> str:
+    """How much later the runner-up recovers, in words."""
+    if math.isinf(trials):
+        return "its median never recovers"
+    if trials == 0:
+        return "the same median T_rec (ranked by mean e3 after the drift)"
+    return f"{number(trials)} trial{'' if trials == 1 else 's'} later"
+
+
 def drift_sentence(
     observations: list[Observation], summaries: list[SummaryRow], scenario: str, drift: str
 ) -> str:
@@ -121,10 +130,7 @@ def drift_sentence(
     second = ranks[1]
     t_test, e3_test = second.versus_best
     if math.isfinite(best.t_rec.median):
-        margin = second.t_rec.median - best.t_rec.median
-        margin_text = (
-            "its median never recovers" if math.isinf(margin) else f"{number(margin)} trials later"
-        )
+        margin_text = _margin(second.t_rec.median - best.t_rec.median)
         return (
             f"{drift}: {best.learner} recovers first to the {level_text}, T_rec "
             f"{with_ci(best.t_rec)} trials; next {second.learner}, {with_ci(second.t_rec)}: "

@@ -1,13 +1,13 @@
 # The seed paper's comparison: nested linear, nested feed-forward, Kohonen and one MLP
 # (+ the oracle as the lower bound), on the unperturbed plant and under drift.
-# 2 scenarios x 5 learners x 6 seeds = 60 cells of 1000 trials.
+# 2 scenarios x 5 learners x 10 seeds = 100 cells of 1000 trials.
 # The camera is "fast" (analytic pinhole projection, held to the rendered one within
 # 0.5 px and 2 % area by the plant's tests) so the suite fits in ~20 minutes on 2 cores;
 # the learners' CPU cost, not the camera, is what this suite compares.
 name: paper
-description: "seed comparison: nested, nested-ff, Kohonen, MLP, oracle; stationary and drift (60 cells)"
+description: "seed comparison: nested, nested-ff, Kohonen, MLP, oracle; stationary and drift (100 cells)"
 seed: 5
-seeds: 6
+seeds: 10
 trials: 1000
 babbling_samples: 500
 babbling_move: 0.1          # radians

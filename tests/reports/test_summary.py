@@ -105,3 +105,12 @@ def test_stale_cells_are_listed_and_warned_about_not_reported(tmp_path):
     assert "1 stored files are stale" in summary
     listed = html[html.index('id="missing"') :]
     assert "cells/stationary__nested__1.json: computed from another definition" in listed
+
+
+def test_the_margin_reads_in_words():
+    from reports.summary import _margin
+
+    assert _margin(1.0) == "1 trial later"
+    assert _margin(12.5) == "12.5 trials later"
+    assert _margin(float("inf")) == "its median never recovers"
+    assert _margin(0.0).startswith("the same median T_rec")
