@@ -61,8 +61,10 @@ def p_value(comparison: PairedComparison | None) -> str:
     if comparison is None:
         return "(best)"
     floor = "" if comparison.can_be_significant else f", smallest possible {comparison.min_p:.2g}"
-    if math.isnan(comparison.p_value):
-        return f"- (n={comparison.n_pairs}{floor})"
+    if math.isnan(comparison.p_value):  # no test: too few pairs, or no pair differs
+        if comparison.n_pairs < 2:
+            return f"- (n={comparison.n_pairs}: too few pairs for a test)"
+        return f"- (all {comparison.n_pairs} pairs tied: no test)"
     return f"{comparison.p_value:.2g} (n={comparison.n_pairs}{floor})"
 
 

@@ -114,3 +114,14 @@ def test_the_margin_reads_in_words():
     assert _margin(12.5) == "12.5 trials later"
     assert _margin(float("inf")) == "its median never recovers"
     assert _margin(0.0).startswith("the same median T_rec")
+
+
+def test_a_paired_test_that_cannot_run_says_why():
+    from reports.formatting import p_value
+    from reports.statistics import paired_comparison
+
+    assert p_value(paired_comparison([0.0] * 8, [0.0] * 8)) == "- (all 8 pairs tied: no test)"
+    assert "too few pairs" in p_value(paired_comparison([1.0], [2.0]))
+    assert p_value(paired_comparison([1.0, 2.0, 3.0], [2.0, 3.0, 4.0])).endswith(
+        "(n=3, smallest possible 0.25)"
+    )
