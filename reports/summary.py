@@ -86,7 +86,12 @@ def warnings(results: Results, summaries: list[SummaryRow]) -> list[str]:
 def _matrix(
     summaries: list[SummaryRow], scenario: str, learners: list[str], drifts: list[tuple]
 ) -> Table:
-    headers = ["learner", *(name for name, _ in drifts), "mean e3 after first onset (mm)"]
+    headers = [
+        "learner",
+        *(name for name, _ in drifts),
+        "mean e3 after first onset (mm)",
+        "mean e1 (mm)",
+    ]
     rows = []
     for learner in learners:
         cells = []
@@ -98,11 +103,14 @@ def _matrix(
                 t_rec = tables.lookup(summaries, scenario, learner, "t_rec_common", name)
                 cells.append(with_ci(t_rec))
         mean_e3 = tables.lookup(summaries, scenario, learner, "mean_e3")
-        rows.append((learner, *cells, with_ci(mean_e3, mm=True)))
+        mean_e1 = tables.lookup(summaries, scenario, learner, "mean_e1")
+        rows.append((learner, *cells, with_ci(mean_e3, mm=True), with_ci(mean_e1, mm=True)))
     return Table(
         tuple(headers),
         tuple(rows),
-        "T_rec to the common level, trials after the drift's end (n.r. = median not reached).",
+        "T_rec to the common level, trials after the drift's end (n.r. = median not reached). "
+        "Feedback hides some changes from e3 (an actuator gain: the later moves correct a "
+        "short first move); e1, the first move's error, shows them.",
     )
 
 

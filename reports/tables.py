@@ -55,6 +55,12 @@ METRICS: dict[str, Metric] = {
             "mean e3 from the first drift's onset to the end (whole run without drifts); "
             "the ranking metric",
         ),
+        Metric(
+            "mean_e1",
+            "mm",
+            "mean e1 (the first, ballistic move's error) from the first drift's onset to the "
+            "end: what feedback cannot hide, e.g. an actuator gain change",
+        ),
         Metric("final_e3", "mm", f"median e3 over the last {metrics.FINAL_TRIALS} trials"),
         Metric("success_rate", "%", "trials reaching 1 mm within 20 feedback steps"),
         Metric("moves_to_1mm", "moves", "median moves to 1 mm over the trials that got there"),
@@ -220,6 +226,9 @@ def cell_observations(
     first_onset = int(drifts[0]["onset"]) if drifts else 0
     after = e3[first_onset:]
     add("mean_e3", MM * float(np.nanmean(after)) if np.isfinite(after).any() else math.nan)
+    e1_after = np.array([trial.error_after(1) for trial in cell.trials[first_onset:]])
+    if np.isfinite(e1_after).any():
+        add("mean_e1", MM * float(np.nanmean(e1_after)))
     add("final_e3", MM * metrics.final_e3(e3))
     moves = metrics.moves_to_precision(cell)
     add("success_rate", 100.0 * metrics.success_rate(moves))

@@ -247,3 +247,20 @@ def test_recovery_time_ranks_before_the_post_drift_error():
     )
     assert observed(cells, "quick", "t_rec_common")[0] < observed(cells, "slow", "t_rec_common")[0]
     assert ranking(cells) == ["quick", "slow"]
+
+
+def test_mean_e1_shows_a_short_first_move_that_feedback_hides_from_e3():
+    """An actuator gain change: a frozen learner's first move falls short after the onset
+    (e1 high) while the feedback moves still bring e3 down; mean_e1 is over the trials
+    from the first onset on, in mm."""
+    from reports.tables import cell_observations
+    from tests.reports.synthetic_results import make_cell
+
+    cell = make_cell("s", "link-wear-step", "nested", 0, 300)
+    onset = int(cell.drifts[0]["onset"])
+    for trial in cell.trials[onset:]:
+        trial.errors[0] = 0.02  # 20 mm first move
+    values = {o.metric: o.value for o in cell_observations(cell) if not o.drift}
+    assert values["mean_e1"] == pytest.approx(20.0)
+    e3_after = [t.errors[2] for t in cell.trials[onset:]]
+    assert values["mean_e3"] == pytest.approx(1000 * float(np.mean(e3_after)))
