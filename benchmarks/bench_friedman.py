@@ -31,9 +31,11 @@ TRANSITION = 5_000
 def friedman(drift: str, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     from river.datasets import synth
 
+    # A shorter stream scales the change points and the transition window alike.
     positions = tuple(int(p * count / SAMPLES) for p in POSITIONS[drift])
+    window = int(TRANSITION * count / SAMPLES)
     data = synth.FriedmanDrift(
-        drift_type=drift, position=positions, transition_window=TRANSITION, seed=seed
+        drift_type=drift, position=positions, transition_window=window, seed=seed
     )
     rows = list(data.take(count))
     x = np.array([[row[0][k] for k in range(10)] for row in rows])

@@ -209,7 +209,8 @@ def learn_linear(
                 row[weights + j * m + k] += error * (p_phi[k] / denominator)
         for i in range(m):
             for k in range(m):
-                row[covariance + i * m + k] -= p_phi[i] * (p_phi[k] / denominator)
+                # p_i p_k / d: exactly symmetric (LinearNodes.learn_path says why).
+                row[covariance + i * m + k] -= (p_phi[i] * p_phi[k]) / denominator
         if forgetting != 1.0:
             for i in range(m * m):
                 row[covariance + i] /= forgetting

@@ -148,18 +148,22 @@ class LinearNodes(_NodeArrays):
         phi = np.ones((count, m))
         phi[:, :n] = (x - rows[:, self._centre]) / rows[:, self._half]
         # Weights and covariance are adjacent in a row: one product gives the predictions
-        # and P phi, and one rank-1 update per node gives both W += e g' and P -= P phi g'.
+        # and P phi.
         stacked = rows[:, self._weights.start : self._covariance.stop].reshape(count, o + m, m)
         update = np.matmul(stacked, phi[:, :, None])[:, :, 0]
-        p_phi = update[:, o:].copy()
-        gain = p_phi / (self.forgetting + (phi * p_phi).sum(axis=1))[:, None]
-        update *= -1.0
-        update[:, :o] += y  # now [error; -P phi]
-        stacked += update[:, :, None] * gain[:, None, :]
+        p_phi = update[:, o:]
+        denominator = (self.forgetting + (phi * p_phi).sum(axis=1))[:, None, None]
+        error = y - update[:, :o]
+        # P -= (P phi)(P phi)' / d, each entry p_i p_k / d: exactly symmetric, as P must
+        # stay. (p_i (p_k / d) is not, and with forgetting < 1 the antisymmetric part of
+        # P is divided by the factor on every sample without ever being damped: it grew
+        # as f^-t and blew the maps up, e.g. f = 0.99 after a few thousand samples.)
+        outer = p_phi[:, :, None] * p_phi[:, None, :]
+        stacked[:, :o] += error[:, :, None] * (p_phi[:, None, :] / denominator)
+        stacked[:, o:] -= outer / denominator
         if self.forgetting != 1.0:
             stacked[:, o:] /= self.forgetting
         self.state[nodes] = rows
-        error = update[:, :o]
         return (error * error).sum(axis=1), []
 
     def predict(self, node: int, x: np.ndarray) -> np.ndarray:

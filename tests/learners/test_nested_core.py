@@ -238,3 +238,29 @@ def test_linear_fit_equals_sequential_rls_with_forgetting(n_inputs, n_outputs, c
     np.testing.assert_allclose(
         models[1].covariance(0), models[0].covariance(0), rtol=1e-8, atol=1e-8
     )
+
+
+def test_rls_covariance_stays_symmetric_under_forgetting():
+    """With forgetting every sample divides P by the factor; an antisymmetric rounding
+    residue is never damped, so an update that is not exactly symmetric let it grow as
+    f^-t (f = 0.99: maps off by 1e12 after 6,000 samples). Both cores keep P symmetric
+    and positive definite on a long well-excited stream."""
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0, 1, (6000, 10))
+    y = 10 * np.sin(np.pi * x[:, :1] * x[:, 1:2]) + 5 * x[:, 2:3] + rng.normal(size=(6000, 1))
+    for core in ("compiled", "numpy"):
+        net = NestedNetwork(
+            low=np.zeros(10),
+            high=np.ones(10),
+            n_outputs=1,
+            forgetting=0.99,
+            split_threshold=np.inf,
+            chop=False,
+            core=core,
+        )
+        for xi, yi in zip(x, y, strict=True):
+            net.learn_one(xi, yi)
+        covariance = net.tree.model.covariance(0)
+        np.testing.assert_array_equal(covariance, covariance.T)
+        assert np.linalg.eigvalsh(covariance).min() > 0
+        assert abs(net.predict_one(x[0])[0] - y[0, 0]) < 5.0
