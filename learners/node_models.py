@@ -77,8 +77,14 @@ class LinearNodes(_NodeArrays):
             units: 1 is strong shrinkage for outputs of larger scale (pixels, millimetres)
             and slows every new child's departure from its parent's map; a prior relative
             to the output variance would be the scale-free choice (not done).
-        forgetting: RLS forgetting factor in (0, 1]; 1 = no forgetting (the chop-down
-            handles change).
+        forgetting: RLS forgetting factor in (0, 1]; 1 = no forgetting. Per update of the
+            node: each sample the node learns divides P by it, so older samples weigh
+            ``forgetting^k`` after k more (``fit`` is the batch equivalent). P stays exactly
+            symmetric (see ``learn_path``), without which any factor < 1 diverged.
+            Directions the node's inputs never excite are not protected: P grows there
+            as ``forgetting^-k`` (covariance wind-up), harmless while its inputs keep
+            moving (the reach task, FriedmanDrift) but a risk for a node fed one
+            repeated point for thousands of samples.
     """
 
     def __init__(self, n_inputs: int, n_outputs: int, *, prior_variance=100.0, forgetting=1.0):

@@ -279,7 +279,10 @@ def small_net(
     rng = np.random.default_rng(seed)
     low = rng.uniform(-5, 5, 2)
     high = low + rng.uniform(0.5, 5, 2)
-    settings_ = dict(max_depth=5, min_samples_split=3, split_threshold_relative=1e-4)
+    # No forgetting unless asked: the closed forms below are plain ridge regressions.
+    settings_ = dict(
+        max_depth=5, min_samples_split=3, split_threshold_relative=1e-4, forgetting=1.0
+    )
     settings_.update(extra)
     net = NestedNetwork(low=low, high=high, n_outputs=2, chop=False, **settings_)
     geometry = ReferenceNestedNetwork(low=low, high=high, n_outputs=2, max_depth=5)

@@ -330,6 +330,7 @@ def test_tree_single_node_equals_batch_ridge(n_inputs, n_outputs, count, seed, p
         split_threshold=np.inf,
         chop=False,
         prior_variance=prior_variance,
+        forgetting=1.0,  # plain ridge; forgetting has its own closed-form tests
     )
     x = rng.uniform(low, high, (count, n_inputs))
     y = x @ rng.normal(size=(n_inputs, n_outputs)) + rng.normal(size=(count, n_outputs))
