@@ -77,8 +77,14 @@ class LinearNodes(_NodeArrays):
             units: 1 is strong shrinkage for outputs of larger scale (pixels, millimetres)
             and slows every new child's departure from its parent's map; a prior relative
             to the output variance would be the scale-free choice (not done).
-        forgetting: RLS forgetting factor in (0, 1]; 1 = no forgetting (the chop-down
-            handles change).
+        forgetting: RLS forgetting factor in (0, 1]; 1 = no forgetting. Per update of the
+            node: each sample the node learns divides P by it, so older samples weigh
+            ``forgetting^k`` after k more (``fit`` is the batch equivalent). P stays exactly
+            symmetric (see ``learn_path``), without which any factor < 1 diverged.
+            Directions the node's inputs never excite are not protected: P grows there
+            as ``forgetting^-k`` (covariance wind-up), harmless while its inputs keep
+            moving (the reach task, FriedmanDrift) but a risk for a node fed one
+            repeated point for thousands of samples.
     """
 
     def __init__(self, n_inputs: int, n_outputs: int, *, prior_variance=100.0, forgetting=1.0):
@@ -148,18 +154,22 @@ class LinearNodes(_NodeArrays):
         phi = np.ones((count, m))
         phi[:, :n] = (x - rows[:, self._centre]) / rows[:, self._half]
         # Weights and covariance are adjacent in a row: one product gives the predictions
-        # and P phi, and one rank-1 update per node gives both W += e g' and P -= P phi g'.
+        # and P phi.
         stacked = rows[:, self._weights.start : self._covariance.stop].reshape(count, o + m, m)
         update = np.matmul(stacked, phi[:, :, None])[:, :, 0]
-        p_phi = update[:, o:].copy()
-        gain = p_phi / (self.forgetting + (phi * p_phi).sum(axis=1))[:, None]
-        update *= -1.0
-        update[:, :o] += y  # now [error; -P phi]
-        stacked += update[:, :, None] * gain[:, None, :]
+        p_phi = update[:, o:]
+        denominator = (self.forgetting + (phi * p_phi).sum(axis=1))[:, None, None]
+        error = y - update[:, :o]
+        # P -= (P phi)(P phi)' / d, each entry p_i p_k / d: exactly symmetric, as P must
+        # stay. (p_i (p_k / d) is not, and with forgetting < 1 the antisymmetric part of
+        # P is divided by the factor on every sample without ever being damped: it grew
+        # as f^-t and blew the maps up, e.g. f = 0.99 after a few thousand samples.)
+        outer = p_phi[:, :, None] * p_phi[:, None, :]
+        stacked[:, :o] += error[:, :, None] * (p_phi[:, None, :] / denominator)
+        stacked[:, o:] -= outer / denominator
         if self.forgetting != 1.0:
             stacked[:, o:] /= self.forgetting
         self.state[nodes] = rows
-        error = update[:, :o]
         return (error * error).sum(axis=1), []
 
     def predict(self, node: int, x: np.ndarray) -> np.ndarray:
