@@ -214,10 +214,10 @@ class NestedNetwork:
 
     def predict_one(self, x: np.ndarray) -> np.ndarray:
         """Prediction (n_outputs,) at ``x`` (n_inputs,); zeros before any learning."""
-        tree = self.tree
+        tree = self._tree if self._tree is not None else self.tree
         if type(tree) is CompiledTree:
             array = np.asarray(x, dtype=np.float64)
-            if array.shape == (tree.n_inputs,):
+            if array.shape == tree.x_shape:
                 status, prediction = tree.predict_raw(array)
                 if status >= 0:
                     self._n_clipped_predict += status
@@ -229,11 +229,11 @@ class NestedNetwork:
 
     def learn_one(self, x: np.ndarray, y: np.ndarray) -> None:
         """Learn one sample; raises ValueError (learner unchanged) on bad input."""
-        tree = self.tree
+        tree = self._tree if self._tree is not None else self.tree
         if type(tree) is CompiledTree:
             x_array = np.asarray(x, dtype=np.float64)
             y_array = np.asarray(y, dtype=np.float64)
-            if x_array.shape == (tree.n_inputs,) and y_array.shape == (tree.n_outputs,):
+            if x_array.shape == tree.x_shape and y_array.shape == tree.y_shape:
                 status = tree.learn_raw(x_array, y_array)
                 if status >= 0:
                     self._n_clipped += status & CLIPPED

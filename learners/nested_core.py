@@ -162,23 +162,30 @@ def learn_linear(
     path,
     subspaces,
     errors,
+    sample_x,
+    sample_y,
+    sample_time,
+    slot,
     time,
 ):
-    """One sample's compiled path (NestedTree.learn up to the Python-side events).
+    """One sample's compiled path (NestedTree.learn up to the Python-side events), and
+    the sample written into the sample arrays at ``slot`` (its bin lists stay Python's).
 
-    Returns (status, bin key, path length, alarm position): status bits CLIPPED, ALARM
-    (the detector of the path node at the alarm position fired: chop it), SPLIT_CHECK
-    (the deepest node's subspace is due a split check), or BAD_X / BAD_Y with nothing
-    changed.
+    Returns (status, bin key, deepest node, its subspace index, alarm node): status bits
+    CLIPPED, ALARM (the detector of the alarm node fired: chop it), SPLIT_CHECK (the
+    deepest node's subspace is due a split check), or BAD_X / BAD_Y with nothing changed.
     """
     n, o, depth = ints[0], ints[1], ints[2]
     for k in range(n):  # every check before any write: bad input changes nothing
         if not np.isfinite(x[k]):
-            return BAD_X, 0, 0, -1
+            return BAD_X, 0, 0, 0, -1
     for j in range(o):
         if not np.isfinite(y[j]):
-            return BAD_Y, 0, 0, -1
+            return BAD_Y, 0, 0, 0, -1
     key, clipped = _clip_and_key(x, xc, ints, floats)
+    sample_x[slot] = xc
+    sample_y[slot] = y
+    sample_time[slot] = time
     length = _path(key, ints, nodes, path)
     m = n + 1
     base = 3 * n
@@ -245,7 +252,7 @@ def learn_linear(
             parameters,
         )
         if fired >= 0:
-            return status | ALARM, key, length, fired
+            return status | ALARM, key, deepest, index, path[fired]
     if length - 1 < depth:
         split_sum[deepest, index] += error
         nodes[deepest, COUNT, index] += 1
@@ -253,7 +260,7 @@ def learn_linear(
         if counted >= nodes[deepest, NEEDED, index]:
             if split_sum[deepest, index] > _threshold(floats, n, o) * counted:
                 status |= SPLIT_CHECK
-    return status, key, length, -1
+    return status, key, deepest, index, -1
 
 
 class CompiledLinearNodes(LinearNodes):
@@ -288,6 +295,7 @@ class CompiledTree(NestedTree):
         scalars[REL_THRESHOLD] = self.split_threshold_relative
         scalars[FORGETTING] = self.model.forgetting
         self._floats = np.concatenate([low, high - low, high, scalars, np.zeros(2 * o)])
+        self.x_shape, self.y_shape = (n,), (o,)  # what the kernels take
         self._xc = np.zeros(n)
         self._path_buffer = np.zeros(depth + 1, dtype=np.int64)
         self._errors = np.zeros(depth + 1)
@@ -295,6 +303,7 @@ class CompiledTree(NestedTree):
         if not has_detector:  # placeholders of the kernel's detector arguments
             self._no_detectors = RunDetectorBank(n_subspaces=n_children)
             self._no_detectors.reset(0, 0)
+        self._bank = self._no_detectors if self.detectors is None else self.detectors
 
     @property
     def table_bytes(self) -> int:
@@ -307,13 +316,13 @@ class CompiledTree(NestedTree):
 
         Returns the kernel's status: CLIPPED bit set when ``x`` was clipped; BAD_X or
         BAD_Y (negative) with the tree unchanged when an input is not finite."""
-        if self._write == len(self.slot_bin):  # the sample buffer must grow first
+        slot = self._write
+        if slot == len(self.slot_bin):  # the sample buffer must grow first
             if not (np.isfinite(x).all() and np.isfinite(y).all()):
                 return BAD_X if not np.isfinite(x).all() else BAD_Y
             self._grow_samples()
-        self.time += 1
-        bank = self._no_detectors if self.detectors is None else self.detectors
-        status, key, length, fired = learn_linear(
+        bank = self._bank
+        status, key, deepest, index, alarm_node = learn_linear(
             x,
             y,
             self._xc,
@@ -329,19 +338,42 @@ class CompiledTree(NestedTree):
             self._path_buffer,
             self._subspaces,
             self._errors,
-            self.time,
+            self.sample_x,
+            self.sample_y,
+            self.sample_time,
+            slot,
+            self.time + 1,
         )
         if status < 0:
-            self.time -= 1
             return status
-        deepest = int(self._path_buffer[length - 1])
-        self._store_sample(self._xc, y, key, deepest)
+        self.time += 1
+        self._store_slot(slot, key, deepest, index)
         if status & ALARM:
-            node = int(self._path_buffer[fired])
-            self.chop(node, self.detectors.onset(node))
+            self.chop(alarm_node, self.detectors.onset(alarm_node))
         elif status & SPLIT_CHECK:
-            self._consider_split(deepest, self.child_index(deepest, key))
+            self._consider_split(deepest, index)
         return status
+
+    def _store_slot(self, slot: int, key: int, node: int, index: int) -> None:
+        """``NestedTree._store_sample`` after the kernel wrote the sample's arrays and
+        counted it in ``node``'s subspace ``index``: evict, then list it in its bin."""
+        if self.slot_bin[slot] is not None:
+            self._evict(slot)
+        self.slot_bin[slot] = key
+        slots = self.bins.get(key)
+        if slots is None:
+            self.bins[key] = [slot]
+            self.bin_node[key] = node
+            groups = self.groups[node]
+            group = groups.get(index)
+            if group is None:
+                groups[index] = {key: None}
+            else:
+                group[key] = None
+        else:
+            slots.append(slot)
+        self.n_live += 1
+        self._write = (slot + 1) % self.max_samples
 
     def predict_raw(self, x: np.ndarray) -> tuple[int, np.ndarray]:
         """(status, prediction) for a float64 vector of the right shape (CLIPPED or BAD_X)."""
