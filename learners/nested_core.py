@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.change_detection import RunDetectorBank, path_update
+from learners.change_detection import RunDetectorBank, path_update, reset_row
 from learners.jit import njit
 from learners.nested_tree import NestedTree
 from learners.node_models import LinearNodes
@@ -263,13 +263,136 @@ def learn_linear(
     return status, key, deepest, index, -1
 
 
+@njit(cache=True)
+def _edge(cell, k, ints, floats):
+    """NestedTree.edges for one cell edge of dimension ``k``."""
+    n, cells = ints[0], ints[3]
+    if cell >= cells:
+        return floats[2 * n + k]
+    return floats[k] + floats[n + k] * (cell / cells)
+
+
+@njit(cache=True)
+def init_linear_node(state, node, parent, prefix, depth, prior_variance, ints, floats):
+    """``NestedTree.box`` and ``LinearNodes.init_node`` in one, with the same arithmetic:
+    the box of the node at ``depth`` on index path ``prefix``, P = v I, and the parent's
+    map rewritten in the node's coordinates (zero without a parent)."""
+    n, o, max_depth = ints[0], ints[1], ints[2]
+    m = n + 1
+    block = 1 << (max_depth - depth)
+    row = state[node]
+    row[:] = 0.0
+    for k in range(n):
+        coordinate = 0
+        for b in range(depth):
+            coordinate |= ((prefix >> (n * b + k)) & 1) << b
+        low = _edge(coordinate * block, k, ints, floats)
+        high = _edge((coordinate + 1) * block, k, ints, floats)
+        row[k] = 0.5 * (low + high)
+        half = 0.5 * (high - low)
+        row[n + k] = half if half > 0 else 1.0
+    covariance = 2 * n + o * m
+    for i in range(m):
+        row[covariance + i * m + i] = prior_variance
+    if parent >= 0:
+        above = state[parent]
+        for j in range(o):
+            weights = 2 * n + j * m
+            offset = 0.0
+            for k in range(n):
+                slope = above[weights + k]
+                row[weights + k] = slope * (row[n + k] / above[n + k])
+                offset += slope * ((row[k] - above[k]) / above[n + k])
+            row[weights + n] = above[weights + n] + offset
+
+
+@njit(cache=True)
+def reset_detector(rows, reference, seen, node, time):
+    """``RunDetectorBank.reset`` of a row that exists."""
+    reset_row(rows[node], reference[node], seen[node], time)
+
+
+@njit(cache=True)
+def fit_linear(row, inputs, outputs, n, o, forgetting):
+    """``LinearNodes.fit`` on one node's row: the same formulas, the products summed in
+    order and the inverses by LAPACK's gesv (as numpy's ``inv``)."""
+    count, m = inputs.shape[0], n + 1
+    weights, covariance = 2 * n, 2 * n + o * m
+    phi = np.empty((count, m))
+    weighted = np.empty((count, m))
+    for i in range(count):
+        age = forgetting ** float(count - 1 - i)
+        for k in range(n):
+            phi[i, k] = (inputs[i, k] - row[k]) / row[n + k]
+        phi[i, n] = 1.0
+        for k in range(m):
+            weighted[i, k] = phi[i, k] * age
+    identity = np.eye(m)
+    prior = row[covariance : covariance + m * m].copy().reshape(m, m)
+    gram = np.linalg.solve(prior, identity) * forgetting ** float(count)
+    for a in range(m):
+        for b in range(m):
+            total = 0.0
+            for i in range(count):
+                total += weighted[i, a] * phi[i, b]
+            gram[a, b] += total
+    inverse = np.linalg.solve(gram, identity)
+    residual = np.empty((count, o))
+    for i in range(count):
+        for j in range(o):
+            total = 0.0
+            for k in range(m):
+                total += phi[i, k] * row[weights + j * m + k]
+            residual[i, j] = outputs[i, j] - total
+    moment = np.zeros((m, o))
+    for a in range(m):
+        for j in range(o):
+            total = 0.0
+            for i in range(count):
+                total += weighted[i, a] * residual[i, j]
+            moment[a, j] = total
+    for j in range(o):
+        for a in range(m):
+            total = 0.0
+            for b in range(m):
+                total += inverse[a, b] * moment[b, j]
+            row[weights + j * m + a] += total
+    for a in range(m):
+        for b in range(m):
+            row[covariance + a * m + b] = 0.5 * (inverse[a, b] + inverse[b, a])
+
+
+@njit(cache=True)
+def mean_squared_error_linear(row, inputs, outputs, n, o):
+    """``LinearNodes.mean_squared_error`` with ``node_predict``'s arithmetic."""
+    total = 0.0
+    for i in range(inputs.shape[0]):
+        prediction = node_predict(row, inputs[i], n, o)
+        for j in range(o):
+            residual = prediction[j] - outputs[i, j]
+            total += residual * residual
+    return total / inputs.shape[0]
+
+
 class CompiledLinearNodes(LinearNodes):
     """``LinearNodes`` whose single-point prediction is the compiled kernel's, so that a
-    compiled network's prediction equals its deepest node's map bit for bit."""
+    compiled network's prediction equals its deepest node's map bit for bit; batch fits
+    and predictions run in kernels too (a split's cost)."""
 
     def predict(self, node: int, x: np.ndarray) -> np.ndarray:
         point = np.asarray(x, dtype=np.float64)
         return node_predict(self.state[node], point, self.n_inputs, self.n_outputs)
+
+    def mean_squared_error(self, node: int, inputs: np.ndarray, outputs: np.ndarray) -> float:
+        return mean_squared_error_linear(
+            self.state[node], inputs, outputs, self.n_inputs, self.n_outputs
+        )
+
+    def fit(self, node: int, inputs: np.ndarray, outputs: np.ndarray) -> None:
+        if len(inputs):
+            fit_linear(
+                self.state[node], inputs, outputs, self.n_inputs, self.n_outputs, self.forgetting
+            )
 
 
 class CompiledTree(NestedTree):
@@ -391,6 +514,29 @@ class CompiledTree(NestedTree):
         return float(_threshold(self._floats, self.n_inputs, self.n_outputs))
 
     # -- the per-subspace tables --------------------------------------------------------
+
+    def _reset_node(self, node: int) -> None:
+        parent = self.parent[node]
+        if parent < 0:  # the root, made by NestedTree.__init__ before the kernels' tables
+            super()._reset_node(node)
+            return
+        self.model.ensure_capacity(node + 1)
+        init_linear_node(
+            self.model.state,
+            node,
+            parent,
+            self.prefix[node],
+            self.depth[node],
+            self.model.prior_variance,
+            self._ints,
+            self._floats,
+        )
+        bank = self.detectors
+        if bank is not None:
+            if node < len(bank.state):
+                reset_detector(bank.state, bank.reference, bank.seen, node, float(self.time))
+            else:
+                bank.reset(node, self.time)  # grows its arrays
 
     def _new_node(self, depth: int, prefix: int, parent: int) -> int:
         node = super()._new_node(depth, prefix, parent)

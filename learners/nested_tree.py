@@ -243,8 +243,7 @@ class NestedTree:
         slots = self._slots(self.groups[node].get(index, {}))
         if len(slots) >= self.min_samples_split:
             inputs, outputs = self.sample_x[slots], self.sample_y[slots]
-            residual = self.model.predict_many(node, inputs) - outputs
-            if np.mean(np.sum(residual * residual, axis=1)) > self.threshold():
+            if self.model.mean_squared_error(node, inputs, outputs) > self.threshold():
                 self._split(node, index, inputs, outputs)
                 return
         # Next check after as many new samples as were checked: amortised O(1) per sample.

@@ -14,7 +14,7 @@ conjugate gradient (scipy) on the node's samples when created and every
 
 Both expose: ``ensure_capacity``, ``init_node``, ``restart``, ``fit``, ``learn_path`` (prequential
 squared errors of the path's nodes and the nodes due for a refit), ``predict``,
-``predict_many`` and ``node_bytes``.
+``predict_many``, ``mean_squared_error`` and ``node_bytes``.
 """
 
 from __future__ import annotations
@@ -58,6 +58,11 @@ class _NodeArrays:
         scale = row[self._half] / parent_row[self._half]
         shift = (row[self._centre] - parent_row[self._centre]) / parent_row[self._half]
         return scale, shift
+
+    def mean_squared_error(self, node: int, inputs: np.ndarray, outputs: np.ndarray) -> float:
+        """``node``'s squared error summed over outputs, averaged over the samples."""
+        residual = self.predict_many(node, inputs) - outputs
+        return float(np.mean(np.sum(residual * residual, axis=1)))
 
     @property
     def node_bytes(self) -> int:
