@@ -76,9 +76,13 @@ def predict_all(net, x) -> float:
 
 def rates(kind: str, count: int, core: str) -> tuple[float, float]:
     x, y = stream(kind, count, seed=0)
+    # Every kernel (learn, predict, a split's) compiled or loaded from the cache before
+    # timing: a throwaway network splits on the first samples.
+    warm = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, max_depth=6, core=core)
+    learn_all(warm, x[:500], y[:500])
+    warm.predict_one(x[0])
     net = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, max_depth=6, core=core)
-    net.learn_one(x[0], y[0])  # both kernels compiled (or loaded from the cache) before timing
-    net.predict_one(x[0])
+    net.learn_one(x[0], y[0])
     learn_seconds = learn_all(net, x[1:], y[1:])
     probes, _ = stream(kind, count, seed=1)
     predict_seconds = predict_all(net, probes)
