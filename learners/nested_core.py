@@ -121,10 +121,11 @@ def _threshold(floats, n, o):
 
 
 @njit(cache=True)
-def predict_linear(x, ints, floats, nodes, model, path):
+def predict_linear(x, ints, floats, nodes, model):
     """(status, prediction): status as ``learn_linear``'s (CLIPPED or BAD_X)."""
     n, o = ints[0], ints[1]
     xc = np.empty(n)
+    path = np.empty(ints[2] + 1, dtype=np.int64)
     key, clipped = _clip_and_key(x, xc, ints, floats)
     if key < 0:
         return BAD_X, np.zeros(o)
@@ -149,7 +150,6 @@ def node_predict(row, xc, n, o):
 def learn_linear(
     x,
     y,
-    xc,
     ints,
     floats,
     nodes,
@@ -159,9 +159,6 @@ def learn_linear(
     references,
     seen,
     parameters,
-    path,
-    subspaces,
-    errors,
     sample_x,
     sample_y,
     sample_time,
@@ -182,6 +179,11 @@ def learn_linear(
     for j in range(o):
         if not np.isfinite(y[j]):
             return BAD_Y, 0, 0, 0, -1
+    # Scratch arrays here, not arguments: each argument costs the dispatcher ~0.1 us.
+    xc = np.empty(n)
+    path = np.empty(depth + 1, dtype=np.int64)
+    subspaces = np.empty(depth + 1, dtype=np.int64)
+    errors = np.empty(depth + 1)
     key, clipped = _clip_and_key(x, xc, ints, floats)
     sample_x[slot] = xc
     sample_y[slot] = y
@@ -419,10 +421,6 @@ class CompiledTree(NestedTree):
         scalars[FORGETTING] = self.model.forgetting
         self._floats = np.concatenate([low, high - low, high, scalars, np.zeros(2 * o)])
         self.x_shape, self.y_shape = (n,), (o,)  # what the kernels take
-        self._xc = np.zeros(n)
-        self._path_buffer = np.zeros(depth + 1, dtype=np.int64)
-        self._errors = np.zeros(depth + 1)
-        self._subspaces = np.zeros(depth + 1, dtype=np.int64)
         if not has_detector:  # placeholders of the kernel's detector arguments
             self._no_detectors = RunDetectorBank(n_subspaces=n_children)
             self._no_detectors.reset(0, 0)
@@ -448,7 +446,6 @@ class CompiledTree(NestedTree):
         status, key, deepest, index, alarm_node = learn_linear(
             x,
             y,
-            self._xc,
             self._ints,
             self._floats,
             self._nodes,
@@ -458,9 +455,6 @@ class CompiledTree(NestedTree):
             bank.reference,
             bank.seen,
             bank.parameters,
-            self._path_buffer,
-            self._subspaces,
-            self._errors,
             self.sample_x,
             self.sample_y,
             self.sample_time,
@@ -500,9 +494,7 @@ class CompiledTree(NestedTree):
 
     def predict_raw(self, x: np.ndarray) -> tuple[int, np.ndarray]:
         """(status, prediction) for a float64 vector of the right shape (CLIPPED or BAD_X)."""
-        return predict_linear(
-            x, self._ints, self._floats, self._nodes, self.model.state, self._path_buffer
-        )
+        return predict_linear(x, self._ints, self._floats, self._nodes, self.model.state)
 
     def learn(self, x: np.ndarray, y: np.ndarray) -> None:
         self.learn_raw(x, y)
@@ -543,6 +535,25 @@ class CompiledTree(NestedTree):
         if parent >= 0:
             self._nodes[parent, CHILD, prefix & (self.n_children - 1)] = node
         return node
+
+    def _move_group(self, node: int, index: int, child: int) -> None:
+        # NestedTree._move_group with the child index inline and the counts in one row
+        # view: a split moves every bin of a subspace, one by one.
+        child_groups, bin_node, bins = self.groups[child], self.bin_node, self.bins
+        depth = self.depth[child]
+        shift, mask = self._shifts[min(depth + 1, self.max_depth)], self.n_children - 1
+        if depth == self.max_depth:
+            mask = 0  # one subspace at max depth
+        counts = self._nodes[child, GROUP]
+        for bin_key in self.groups[node].pop(index):
+            bin_node[bin_key] = child
+            child_index = (bin_key >> shift) & mask
+            group = child_groups.get(child_index)
+            if group is None:
+                child_groups[child_index] = {bin_key: None}
+            else:
+                group[bin_key] = None
+            counts[child_index] += len(bins[bin_key])
 
     def _group_size(self, node: int, index: int) -> int:
         return int(self._nodes[node, GROUP, index])

@@ -255,14 +255,18 @@ class NestedTree:
         )
         self._restart_split_count(node, index, None)
         self._add_to_group(node, index, -self._group_size(node, index))
+        self._move_group(node, index, child)
+        self.model.fit(child, inputs, outputs)
+        self.n_splits += 1
+
+    def _move_group(self, node: int, index: int, child: int) -> None:
+        """Link the bins of ``node``'s subspace ``index`` to ``child`` (its new node)."""
         child_groups = self.groups[child]
         for bin_key in self.groups[node].pop(index):
             self.bin_node[bin_key] = child
             child_index = self.child_index(child, bin_key)
             child_groups.setdefault(child_index, {})[bin_key] = None
             self._add_to_group(child, child_index, len(self.bins[bin_key]))
-        self.model.fit(child, inputs, outputs)
-        self.n_splits += 1
 
     def _new_node(self, depth: int, prefix: int, parent: int) -> int:
         node = self._free.pop() if self._free else len(self.depth)
