@@ -3,8 +3,10 @@
 ``CompiledTree`` is ``NestedTree`` with the hot path of ``learn`` and ``predict`` in two
 numba kernels: input check and clipping, bin key, path lookup, RLS on every node of the
 path, the output statistics, the detector update (the same ``run_update`` the reference
-runs, compiled) and the split bookkeeping. Rare events stay in Python on the same
-structures as the reference: storing the sample in its bin, splits, chop-downs, evictions.
+runs, compiled), the split bookkeeping and the sample's arrays; a split's arithmetic (the
+child's box and inherited map, its batch fit, the subspace's error) runs in small kernels.
+The bookkeeping of rare events stays in Python on the same structures as the reference:
+the bins' sample lists, splits, chop-downs, evictions.
 The per-node lookup tables the kernels need (child ids, stored samples and error counts
 per subspace) are arrays of shape (nodes, 2^n), so the core is used when ``2^n <= 1024``
 and the bin key fits in 62 bits (``supported``); otherwise ``NestedNetwork`` uses the
