@@ -3,8 +3,10 @@
 ``CompiledTree`` is ``NestedTree`` with the hot path of ``learn`` and ``predict`` in two
 numba kernels: input check and clipping, bin key, path lookup, RLS on every node of the
 path, the output statistics, the detector update (the same ``run_update`` the reference
-runs, compiled) and the split bookkeeping. Rare events stay in Python on the same
-structures as the reference: storing the sample in its bin, splits, chop-downs, evictions.
+runs, compiled), the split bookkeeping and the sample's arrays; a split's arithmetic (the
+child's box and inherited map, its batch fit, the subspace's error) runs in small kernels.
+The bookkeeping of rare events stays in Python on the same structures as the reference:
+the bins' sample lists, splits, chop-downs, evictions.
 The per-node lookup tables the kernels need (child ids, stored samples and error counts
 per subspace) are arrays of shape (nodes, 2^n), so the core is used when ``2^n <= 1024``
 and the bin key fits in 62 bits (``supported``); otherwise ``NestedNetwork`` uses the
@@ -19,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.change_detection import RunDetectorBank, path_update
+from learners.change_detection import RunDetectorBank, path_update, reset_row
 from learners.jit import njit
 from learners.nested_tree import NestedTree
 from learners.node_models import LinearNodes
@@ -121,10 +123,11 @@ def _threshold(floats, n, o):
 
 
 @njit(cache=True)
-def predict_linear(x, ints, floats, nodes, model, path):
+def predict_linear(x, ints, floats, nodes, model):
     """(status, prediction): status as ``learn_linear``'s (CLIPPED or BAD_X)."""
     n, o = ints[0], ints[1]
     xc = np.empty(n)
+    path = np.empty(ints[2] + 1, dtype=np.int64)
     key, clipped = _clip_and_key(x, xc, ints, floats)
     if key < 0:
         return BAD_X, np.zeros(o)
@@ -149,7 +152,6 @@ def node_predict(row, xc, n, o):
 def learn_linear(
     x,
     y,
-    xc,
     ints,
     floats,
     nodes,
@@ -159,26 +161,35 @@ def learn_linear(
     references,
     seen,
     parameters,
-    path,
-    subspaces,
-    errors,
+    sample_x,
+    sample_y,
+    sample_time,
+    slot,
     time,
 ):
-    """One sample's compiled path (NestedTree.learn up to the Python-side events).
+    """One sample's compiled path (NestedTree.learn up to the Python-side events), and
+    the sample written into the sample arrays at ``slot`` (its bin lists stay Python's).
 
-    Returns (status, bin key, path length, alarm position): status bits CLIPPED, ALARM
-    (the detector of the path node at the alarm position fired: chop it), SPLIT_CHECK
-    (the deepest node's subspace is due a split check), or BAD_X / BAD_Y with nothing
-    changed.
+    Returns (status, bin key, deepest node, its subspace index, alarm node): status bits
+    CLIPPED, ALARM (the detector of the alarm node fired: chop it), SPLIT_CHECK (the
+    deepest node's subspace is due a split check), or BAD_X / BAD_Y with nothing changed.
     """
     n, o, depth = ints[0], ints[1], ints[2]
     for k in range(n):  # every check before any write: bad input changes nothing
         if not np.isfinite(x[k]):
-            return BAD_X, 0, 0, -1
+            return BAD_X, 0, 0, 0, -1
     for j in range(o):
         if not np.isfinite(y[j]):
-            return BAD_Y, 0, 0, -1
+            return BAD_Y, 0, 0, 0, -1
+    # Scratch arrays here, not arguments: each argument costs the dispatcher ~0.1 us.
+    xc = np.empty(n)
+    path = np.empty(depth + 1, dtype=np.int64)
+    subspaces = np.empty(depth + 1, dtype=np.int64)
+    errors = np.empty(depth + 1)
     key, clipped = _clip_and_key(x, xc, ints, floats)
+    sample_x[slot] = xc
+    sample_y[slot] = y
+    sample_time[slot] = time
     length = _path(key, ints, nodes, path)
     m = n + 1
     base = 3 * n
@@ -246,7 +257,7 @@ def learn_linear(
             parameters,
         )
         if fired >= 0:
-            return status | ALARM, key, length, fired
+            return status | ALARM, key, deepest, index, path[fired]
     if length - 1 < depth:
         split_sum[deepest, index] += error
         nodes[deepest, COUNT, index] += 1
@@ -254,16 +265,139 @@ def learn_linear(
         if counted >= nodes[deepest, NEEDED, index]:
             if split_sum[deepest, index] > _threshold(floats, n, o) * counted:
                 status |= SPLIT_CHECK
-    return status, key, length, -1
+    return status, key, deepest, index, -1
+
+
+@njit(cache=True)
+def _edge(cell, k, ints, floats):
+    """NestedTree.edges for one cell edge of dimension ``k``."""
+    n, cells = ints[0], ints[3]
+    if cell >= cells:
+        return floats[2 * n + k]
+    return floats[k] + floats[n + k] * (cell / cells)
+
+
+@njit(cache=True)
+def init_linear_node(state, node, parent, prefix, depth, prior_variance, ints, floats):
+    """``NestedTree.box`` and ``LinearNodes.init_node`` in one, with the same arithmetic:
+    the box of the node at ``depth`` on index path ``prefix``, P = v I, and the parent's
+    map rewritten in the node's coordinates (zero without a parent)."""
+    n, o, max_depth = ints[0], ints[1], ints[2]
+    m = n + 1
+    block = 1 << (max_depth - depth)
+    row = state[node]
+    row[:] = 0.0
+    for k in range(n):
+        coordinate = 0
+        for b in range(depth):
+            coordinate |= ((prefix >> (n * b + k)) & 1) << b
+        low = _edge(coordinate * block, k, ints, floats)
+        high = _edge((coordinate + 1) * block, k, ints, floats)
+        row[k] = 0.5 * (low + high)
+        half = 0.5 * (high - low)
+        row[n + k] = half if half > 0 else 1.0
+    covariance = 2 * n + o * m
+    for i in range(m):
+        row[covariance + i * m + i] = prior_variance
+    if parent >= 0:
+        above = state[parent]
+        for j in range(o):
+            weights = 2 * n + j * m
+            offset = 0.0
+            for k in range(n):
+                slope = above[weights + k]
+                row[weights + k] = slope * (row[n + k] / above[n + k])
+                offset += slope * ((row[k] - above[k]) / above[n + k])
+            row[weights + n] = above[weights + n] + offset
+
+
+@njit(cache=True)
+def reset_detector(rows, reference, seen, node, time):
+    """``RunDetectorBank.reset`` of a row that exists."""
+    reset_row(rows[node], reference[node], seen[node], time)
+
+
+@njit(cache=True)
+def fit_linear(row, inputs, outputs, n, o, forgetting):
+    """``LinearNodes.fit`` on one node's row: the same formulas, the products summed in
+    order and the inverses by LAPACK's gesv (as numpy's ``inv``)."""
+    count, m = inputs.shape[0], n + 1
+    weights, covariance = 2 * n, 2 * n + o * m
+    phi = np.empty((count, m))
+    weighted = np.empty((count, m))
+    for i in range(count):
+        age = forgetting ** float(count - 1 - i)
+        for k in range(n):
+            phi[i, k] = (inputs[i, k] - row[k]) / row[n + k]
+        phi[i, n] = 1.0
+        for k in range(m):
+            weighted[i, k] = phi[i, k] * age
+    identity = np.eye(m)
+    prior = row[covariance : covariance + m * m].copy().reshape(m, m)
+    gram = np.linalg.solve(prior, identity) * forgetting ** float(count)
+    for a in range(m):
+        for b in range(m):
+            total = 0.0
+            for i in range(count):
+                total += weighted[i, a] * phi[i, b]
+            gram[a, b] += total
+    inverse = np.linalg.solve(gram, identity)
+    residual = np.empty((count, o))
+    for i in range(count):
+        for j in range(o):
+            total = 0.0
+            for k in range(m):
+                total += phi[i, k] * row[weights + j * m + k]
+            residual[i, j] = outputs[i, j] - total
+    moment = np.zeros((m, o))
+    for a in range(m):
+        for j in range(o):
+            total = 0.0
+            for i in range(count):
+                total += weighted[i, a] * residual[i, j]
+            moment[a, j] = total
+    for j in range(o):
+        for a in range(m):
+            total = 0.0
+            for b in range(m):
+                total += inverse[a, b] * moment[b, j]
+            row[weights + j * m + a] += total
+    for a in range(m):
+        for b in range(m):
+            row[covariance + a * m + b] = 0.5 * (inverse[a, b] + inverse[b, a])
+
+
+@njit(cache=True)
+def mean_squared_error_linear(row, inputs, outputs, n, o):
+    """``LinearNodes.mean_squared_error`` with ``node_predict``'s arithmetic."""
+    total = 0.0
+    for i in range(inputs.shape[0]):
+        prediction = node_predict(row, inputs[i], n, o)
+        for j in range(o):
+            residual = prediction[j] - outputs[i, j]
+            total += residual * residual
+    return total / inputs.shape[0]
 
 
 class CompiledLinearNodes(LinearNodes):
     """``LinearNodes`` whose single-point prediction is the compiled kernel's, so that a
-    compiled network's prediction equals its deepest node's map bit for bit."""
+    compiled network's prediction equals its deepest node's map bit for bit; batch fits
+    and predictions run in kernels too (a split's cost)."""
 
     def predict(self, node: int, x: np.ndarray) -> np.ndarray:
         point = np.asarray(x, dtype=np.float64)
         return node_predict(self.state[node], point, self.n_inputs, self.n_outputs)
+
+    def mean_squared_error(self, node: int, inputs: np.ndarray, outputs: np.ndarray) -> float:
+        return mean_squared_error_linear(
+            self.state[node], inputs, outputs, self.n_inputs, self.n_outputs
+        )
+
+    def fit(self, node: int, inputs: np.ndarray, outputs: np.ndarray) -> None:
+        if len(inputs):
+            fit_linear(
+                self.state[node], inputs, outputs, self.n_inputs, self.n_outputs, self.forgetting
+            )
 
 
 class CompiledTree(NestedTree):
@@ -289,13 +423,11 @@ class CompiledTree(NestedTree):
         scalars[REL_THRESHOLD] = self.split_threshold_relative
         scalars[FORGETTING] = self.model.forgetting
         self._floats = np.concatenate([low, high - low, high, scalars, np.zeros(2 * o)])
-        self._xc = np.zeros(n)
-        self._path_buffer = np.zeros(depth + 1, dtype=np.int64)
-        self._errors = np.zeros(depth + 1)
-        self._subspaces = np.zeros(depth + 1, dtype=np.int64)
+        self.x_shape, self.y_shape = (n,), (o,)  # what the kernels take
         if not has_detector:  # placeholders of the kernel's detector arguments
             self._no_detectors = RunDetectorBank(n_subspaces=n_children)
             self._no_detectors.reset(0, 0)
+        self._bank = self._no_detectors if self.detectors is None else self.detectors
 
     @property
     def table_bytes(self) -> int:
@@ -308,16 +440,15 @@ class CompiledTree(NestedTree):
 
         Returns the kernel's status: CLIPPED bit set when ``x`` was clipped; BAD_X or
         BAD_Y (negative) with the tree unchanged when an input is not finite."""
-        if self._write == len(self.slot_bin):  # the sample buffer must grow first
+        slot = self._write
+        if slot == len(self.slot_bin):  # the sample buffer must grow first
             if not (np.isfinite(x).all() and np.isfinite(y).all()):
                 return BAD_X if not np.isfinite(x).all() else BAD_Y
             self._grow_samples()
-        self.time += 1
-        bank = self._no_detectors if self.detectors is None else self.detectors
-        status, key, length, fired = learn_linear(
+        bank = self._bank
+        status, key, deepest, index, alarm_node = learn_linear(
             x,
             y,
-            self._xc,
             self._ints,
             self._floats,
             self._nodes,
@@ -327,28 +458,46 @@ class CompiledTree(NestedTree):
             bank.reference,
             bank.seen,
             bank.parameters,
-            self._path_buffer,
-            self._subspaces,
-            self._errors,
-            self.time,
+            self.sample_x,
+            self.sample_y,
+            self.sample_time,
+            slot,
+            self.time + 1,
         )
         if status < 0:
-            self.time -= 1
             return status
-        deepest = int(self._path_buffer[length - 1])
-        self._store_sample(self._xc, y, key, deepest)
+        self.time += 1
+        self._store_slot(slot, key, deepest, index)
         if status & ALARM:
-            node = int(self._path_buffer[fired])
-            self.chop(node, self.detectors.onset(node))
+            self.chop(alarm_node, self.detectors.onset(alarm_node))
         elif status & SPLIT_CHECK:
-            self._consider_split(deepest, self.child_index(deepest, key))
+            self._consider_split(deepest, index)
         return status
+
+    def _store_slot(self, slot: int, key: int, node: int, index: int) -> None:
+        """``NestedTree._store_sample`` after the kernel wrote the sample's arrays and
+        counted it in ``node``'s subspace ``index``: evict, then list it in its bin."""
+        if self.slot_bin[slot] is not None:
+            self._evict(slot)
+        self.slot_bin[slot] = key
+        slots = self.bins.get(key)
+        if slots is None:
+            self.bins[key] = [slot]
+            self.bin_node[key] = node
+            groups = self.groups[node]
+            group = groups.get(index)
+            if group is None:
+                groups[index] = {key: None}
+            else:
+                group[key] = None
+        else:
+            slots.append(slot)
+        self.n_live += 1
+        self._write = (slot + 1) % self.max_samples
 
     def predict_raw(self, x: np.ndarray) -> tuple[int, np.ndarray]:
         """(status, prediction) for a float64 vector of the right shape (CLIPPED or BAD_X)."""
-        return predict_linear(
-            x, self._ints, self._floats, self._nodes, self.model.state, self._path_buffer
-        )
+        return predict_linear(x, self._ints, self._floats, self._nodes, self.model.state)
 
     def learn(self, x: np.ndarray, y: np.ndarray) -> None:
         self.learn_raw(x, y)
@@ -361,11 +510,53 @@ class CompiledTree(NestedTree):
 
     # -- the per-subspace tables --------------------------------------------------------
 
+    def _reset_node(self, node: int) -> None:
+        parent = self.parent[node]
+        if parent < 0:  # the root, made by NestedTree.__init__ before the kernels' tables
+            super()._reset_node(node)
+            return
+        self.model.ensure_capacity(node + 1)
+        init_linear_node(
+            self.model.state,
+            node,
+            parent,
+            self.prefix[node],
+            self.depth[node],
+            self.model.prior_variance,
+            self._ints,
+            self._floats,
+        )
+        bank = self.detectors
+        if bank is not None:
+            if node < len(bank.state):
+                reset_detector(bank.state, bank.reference, bank.seen, node, float(self.time))
+            else:
+                bank.reset(node, self.time)  # grows its arrays
+
     def _new_node(self, depth: int, prefix: int, parent: int) -> int:
         node = super()._new_node(depth, prefix, parent)
         if parent >= 0:
             self._nodes[parent, CHILD, prefix & (self.n_children - 1)] = node
         return node
+
+    def _move_group(self, node: int, index: int, child: int) -> None:
+        # NestedTree._move_group with the child index inline and the counts in one row
+        # view: a split moves every bin of a subspace, one by one.
+        child_groups, bin_node, bins = self.groups[child], self.bin_node, self.bins
+        depth = self.depth[child]
+        shift, mask = self._shifts[min(depth + 1, self.max_depth)], self.n_children - 1
+        if depth == self.max_depth:
+            mask = 0  # one subspace at max depth
+        counts = self._nodes[child, GROUP]
+        for bin_key in self.groups[node].pop(index):
+            bin_node[bin_key] = child
+            child_index = (bin_key >> shift) & mask
+            group = child_groups.get(child_index)
+            if group is None:
+                child_groups[child_index] = {bin_key: None}
+            else:
+                group[bin_key] = None
+            counts[child_index] += len(bins[bin_key])
 
     def _group_size(self, node: int, index: int) -> int:
         return int(self._nodes[node, GROUP, index])

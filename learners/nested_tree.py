@@ -243,8 +243,7 @@ class NestedTree:
         slots = self._slots(self.groups[node].get(index, {}))
         if len(slots) >= self.min_samples_split:
             inputs, outputs = self.sample_x[slots], self.sample_y[slots]
-            residual = self.model.predict_many(node, inputs) - outputs
-            if np.mean(np.sum(residual * residual, axis=1)) > self.threshold():
+            if self.model.mean_squared_error(node, inputs, outputs) > self.threshold():
                 self._split(node, index, inputs, outputs)
                 return
         # Next check after as many new samples as were checked: amortised O(1) per sample.
@@ -256,14 +255,18 @@ class NestedTree:
         )
         self._restart_split_count(node, index, None)
         self._add_to_group(node, index, -self._group_size(node, index))
+        self._move_group(node, index, child)
+        self.model.fit(child, inputs, outputs)
+        self.n_splits += 1
+
+    def _move_group(self, node: int, index: int, child: int) -> None:
+        """Link the bins of ``node``'s subspace ``index`` to ``child`` (its new node)."""
         child_groups = self.groups[child]
         for bin_key in self.groups[node].pop(index):
             self.bin_node[bin_key] = child
             child_index = self.child_index(child, bin_key)
             child_groups.setdefault(child_index, {})[bin_key] = None
             self._add_to_group(child, child_index, len(self.bins[bin_key]))
-        self.model.fit(child, inputs, outputs)
-        self.n_splits += 1
 
     def _new_node(self, depth: int, prefix: int, parent: int) -> int:
         node = self._free.pop() if self._free else len(self.depth)
