@@ -175,7 +175,32 @@ def test_no_drift_cell_has_no_recovery_rows():
     assert got["mean_e3"] == pytest.approx(1000 * GOOD)
 
 
-def brute_force_recovery(e3, onset, tau, horizon, samples, cpu, window, rho, delta, ramp):
+def brute_force_medians(e3, tau, horizon, window):
+    """Median over every full window [tau + t, tau + t + W) inside the horizon (NaN skipped,
+    NaN for a window without any move)."""
+    medians, t = [], 0
+    while tau + t + window <= horizon:
+        values = [v for v in e3[tau + t : tau + t + window] if not math.isnan(v)]
+        medians.append(float(np.median(values)) if values else math.nan)
+        t += 1
+    return medians
+
+
+def brute_force_crossing(medians, threshold):
+    """(T_rec, censored, relapse share, relapse peak) from the window medians."""
+    hits = [t for t, median in enumerate(medians) if median <= threshold]
+    if not hits:
+        return len(medians), True, math.nan, math.nan  # the first t not evaluated
+    later = medians[hits[0] + 1 :]  # windows after the certifying one
+    if not later:
+        return hits[0], False, math.nan, math.nan
+    above = [not median <= threshold for median in later]  # no move counts as above
+    excesses = [median - threshold for median in later if not math.isnan(median)]
+    peak = max(0.0, *excesses) if excesses else math.nan
+    return hits[0], False, sum(above) / len(above), peak
+
+
+def brute_force_recovery(e3, onset, tau, horizon, samples, cpu, window, rho, delta, ramp, level):
     """The module docstring's definitions, literally, with plain loops (None: no baseline)."""
     before = [v for v in e3[max(0, onset - window) : onset] if not math.isnan(v)]
     if not before:
@@ -183,19 +208,16 @@ def brute_force_recovery(e3, onset, tau, horizon, samples, cpu, window, rho, del
     b = float(np.median(before))
     threshold = b * (1 + rho) + delta  # "<= b (1 + rho) + delta"
     horizon = min(horizon, len(e3))
-    t, trials, censored = 0, None, True
-    while tau + t + window <= horizon:  # every full window inside the horizon
-        values = [v for v in e3[tau + t : tau + t + window] if not math.isnan(v)]
-        if values and float(np.median(values)) <= threshold:
-            trials, censored = t, False
-            break
-        t += 1
-    if censored:
-        trials = t  # the first t not evaluated
+    medians = brute_force_medians(e3, tau, horizon, window)
+    trials, censored, relapse_share, relapse_peak = brute_force_crossing(medians, threshold)
     end = horizon if censored else min(horizon, tau + trials + window)
     excess = [v - b for v in e3[onset:end] if not math.isnan(v)]
     during = [v - b for v in e3[onset:tau] if not math.isnan(v)]
-    return dict(
+    after = [v for v in e3[onset:horizon] if not math.isnan(v)]
+    expected = dict(
+        onset=onset,
+        tau=tau,
+        horizon=horizon,
         baseline=b,
         threshold=threshold,
         trials=trials,
@@ -205,7 +227,17 @@ def brute_force_recovery(e3, onset, tau, horizon, samples, cpu, window, rho, del
         peak_excess=max(excess) if excess else math.nan,
         regret=sum(excess),
         ramp_mean_excess=sum(during) / len(during) if ramp and during else math.nan,
+        relapse_share=relapse_share,
+        relapse_peak=relapse_peak,
+        post_drift_e3=sum(after) / len(after) if after else math.nan,
+        common_level=math.nan,
+        common_threshold=math.nan,
     )
+    if level is not None and not math.isnan(level):
+        common_threshold = level * (1 + rho) + delta
+        expected.update(common_level=level, common_threshold=common_threshold)
+        expected["common"] = brute_force_crossing(medians, common_threshold)
+    return expected
 
 
 # Errors on a grid of binary fractions, so that window medians can equal the threshold
@@ -234,7 +266,14 @@ def recovery_cases(draw):
     e3 = np.array(draw(st.lists(grid_errors, min_size=n, max_size=n)), dtype=float)
     samples = draw(st.lists(st.integers(0, 40), min_size=n, max_size=n))
     cpu = [0.25 * k for k in draw(st.lists(st.integers(0, 8), min_size=n, max_size=n))]
-    case = dict(onset=onset, tau=tau, horizon=horizon, ramp=draw(st.booleans()))
+    case = dict(onset=onset, tau=tau, horizon=horizon)
+    if draw(st.booleans()):
+        case["ramp"] = True  # otherwise the default, False
+    level = draw(
+        st.one_of(st.none(), st.just(math.nan), st.integers(1, 12).map(lambda k: k / 1024))
+    )
+    if level is not None:
+        case["level"] = level
     event(f"horizon - tau - W: {max(-2, min(2, horizon - tau - window))}")
     return e3, samples, cpu, criterion, case
 
@@ -257,20 +296,35 @@ def test_recovery_matches_the_docstring_brute_force(case):
         window=criterion.window,
         rho=criterion.rho,
         delta=criterion.delta,
-        **where,
+        **{"ramp": False, "level": None, **where},
     )
     if expected is None:
         assert result is None
         return
     event(f"recovered: {not expected['censored']}")
-    got = {key: getattr(result, key) for key in expected}
+    event(f"relapse share defined: {not math.isnan(expected['relapse_share'])}")
+    common = expected.pop("common", None)
+    if common is None:
+        assert result.common is None
+    else:
+        got = result.common
+        _assert_same({"common": (got.trials, got.censored, got.relapse_share, got.relapse_peak)},
+                     {"common": common})  # fmt: skip
+    _assert_same({key: getattr(result, key) for key in expected}, expected)
+
+
+def _assert_same(got: dict, expected: dict) -> None:
+    """Equal values key by key: floats to 1e-12 relative, NaN only where NaN is expected."""
     for key, value in expected.items():
-        if isinstance(value, float) and math.isnan(value):
-            assert math.isnan(got[key]), key
-        elif isinstance(value, float):
-            assert got[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
-        else:
-            assert got[key] == value, key
+        values = value if isinstance(value, tuple) else (value,)
+        results = got[key] if isinstance(value, tuple) else (got[key],)
+        for result, wanted in zip(results, values, strict=True):
+            if isinstance(wanted, float) and math.isnan(wanted):
+                assert isinstance(result, float) and math.isnan(result), key
+            elif isinstance(wanted, float):
+                assert result == pytest.approx(wanted, rel=1e-12, abs=1e-15), key
+            else:
+                assert result == wanted, key
 
 
 def test_recovery_window_of_exactly_w_trials_is_evaluated():
@@ -539,3 +593,102 @@ def test_rolling_centered_median_matches_brute_force(values, width):
         else:
             assert math.isnan(got[i])
     assert len(got) == len(values)
+
+
+# -- edges of the definitions: one later window, medians at the threshold, defaults -------
+
+
+@pytest.mark.parametrize(
+    ("e3", "expected"),
+    [
+        # Window 1: each median is one trial. One later window, exactly at the threshold.
+        ([2, 6], (0, False, 0.0, 0.0)),
+        # One later window without a move: above the threshold, but no excess to measure.
+        ([2, math.nan], (0, False, 1.0, math.nan)),
+        ([2], (0, False, math.nan, math.nan)),  # certified in the last window
+        ([9, 2, 9, 3], (1, False, 0.5, 3 / 1024)),
+        ([9, 7], (2, True, math.nan, math.nan)),
+    ],
+)
+def test_crossing_relapses_at_the_edges(e3, expected):
+    e3 = np.array(e3, dtype=float) / 1024
+    got = metrics.crossing(e3, tau=0, horizon=e3.size, threshold=6 / 1024, window=1)
+    assert brute_force_crossing(list(e3), 6 / 1024) == pytest.approx(expected, nan_ok=True)
+    _assert_same({"c": (got.trials, got.censored, got.relapse_share, got.relapse_peak)},
+                 {"c": expected})  # fmt: skip
+
+
+def test_undefined_values_are_nan_without_numpy_warnings(recwarn):
+    """Every "NaN when undefined" is decided before numpy sees an empty or all-NaN slice,
+    so a report over many cells does not fill with "Mean of empty slice" warnings."""
+    nan = math.nan
+    e3 = np.array([nan] * 30 + [1e-3] * 5 + [nan] * 30 + [2e-3] * 30)
+    assert math.isnan(metrics.final_e3(np.full(10, nan)))
+    assert math.isnan(metrics.baseline(e3, 20, W))
+    assert math.isnan(metrics.tracking_excess(e3, onset=20, end=25))  # no baseline
+    assert math.isnan(metrics.tracking_excess(e3, onset=40, end=60))  # no move during
+    medians = metrics.forward_rolling_median(e3, 0, e3.size, 5)  # some windows without moves
+    assert np.isnan(medians[0]) and medians[-1] == 2e-3
+    result = metrics.recovery(e3[:65], onset=35, tau=35, horizon=65, criterion=RecoveryCriterion(5))
+    assert math.isnan(result.post_drift_e3) and math.isnan(result.peak_excess)
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+def test_final_e3_is_the_median_of_the_last_100_trials():
+    e3 = np.arange(250, dtype=float)
+    assert metrics.final_e3(e3) == float(np.median(np.arange(150, 250)))
+    assert metrics.final_e3(e3[:60]) == 29.5  # a shorter run: all its trials
+    e3[-3:] = math.nan
+    assert metrics.final_e3(e3) == float(np.median(np.arange(150, 247)))
+
+
+@settings(max_examples=examples(100), deadline=None)
+@given(st.lists(grid_errors, max_size=30), st.data())
+def test_forward_rolling_median_matches_brute_force(values, data):
+    start = data.draw(st.integers(0, len(values) + 1))
+    stop = data.draw(st.one_of(st.just(0), st.integers(0, len(values) + 2)))
+    window = data.draw(st.integers(1, 4))
+    got = metrics.forward_rolling_median(np.array(values, dtype=float), start, stop, window)
+    expected = brute_force_medians(values, start, min(stop, len(values)), window)
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_forward_rolling_median_of_an_empty_range_is_empty():
+    assert metrics.forward_rolling_median(np.array([1.0, 2.0]), 0, 0, 1).size == 0
+
+
+def test_recovery_computes_the_ramp_excess_only_when_asked():
+    e3 = np.full(80, GOOD)
+    e3[30:40] = BAD
+    assert math.isnan(metrics.recovery(e3, onset=30, tau=40, horizon=80).ramp_mean_excess)
+    ramp = metrics.recovery(e3, onset=30, tau=40, horizon=80, ramp=True)
+    assert ramp.ramp_mean_excess == BAD - GOOD
+
+
+def test_default_windows_are_the_recovery_criterion_window():
+    rng = np.random.default_rng(5)
+    e3 = rng.uniform(1e-3, 5e-3, 80)
+    window = RecoveryCriterion().window
+    default = metrics.tracking_excess(e3, onset=40, end=60)
+    assert default == metrics.tracking_excess(e3, onset=40, end=60, window=window)
+    assert default != metrics.tracking_excess(e3, onset=40, end=60, window=window + 1)
+    drifts = [{"label": "a", "kind": "step", "onset": 10, "end": 10}]
+    np.testing.assert_array_equal(
+        metrics.stationary_mask(drifts, 80), metrics.stationary_mask(drifts, 80, window)
+    )
+    assert metrics.stationary_mask(drifts, 80).sum() == 80 - window
+
+
+def test_readers_return_float_and_int_arrays_whatever_the_record_types():
+    """Records read from JSON may hold ints (0 CPU seconds, 3 moves): the arrays stay float
+    (they carry NaN) and chop counts stay int (even for no trials)."""
+    cell = _trials([{}] * 3, moves=[2, 3, 21], cpu=[0, 1, 0])
+    assert metrics.moves_to_precision(cell).dtype == float
+    assert metrics.cumulative_cpu(cell).dtype == float
+    assert metrics.chops_per_trial([]).dtype.kind == "i"
+    got = metrics.rolling_centered_median(np.array([1, 5, 2, 8]), 3)
+    np.testing.assert_array_equal(got, [3.0, 2.0, 5.0, 5.0])
+
+
+def test_max_depth_counts_a_level_holding_a_single_node():
+    assert metrics.max_depth(_trials([{"nodes_depth_0": 1, "nodes_depth_3": 1}])) == 3.0
