@@ -180,3 +180,49 @@ def test_rendered_samples_that_pass_the_noise_bound_are_within_it(plants):
         assert abs(u[4] / area_true - 1.0) <= MAX_SAMPLE_AREA_ERROR
         kept += 1
     assert kept >= 20 and dropped >= 20  # both sides of the bound were exercised
+
+
+def test_a_virtual_target_at_zero_depth_is_not_in_front_of_the_camera():
+    # s_i - s_j + s* = 1/4 - 1/2 + 1/4 = 0 exactly (areas 16, 4 and goal 16).
+    pose_i = Pose(np.zeros(3), 1.0, 1.0, 16.0, np.zeros(3))
+    pose_j = Pose(np.zeros(3), 2.0, 2.0, 4.0, np.zeros(3))
+    assert adjusted_observation(pose_i, pose_j, goal_area=16.0) is None
+
+
+def _pair_at(x_offset: float, y_offset: float) -> list[Pose]:
+    """Two poses at the goal depth and yaw whose virtual target is exactly (x, y) from
+    pose i: with s_i = s_j = s* the formula reduces to x~ = x_i - x_j (exact in floats)."""
+    area = float(2**20)  # s = 1/1024: exact, and large enough for a small sensing error
+    return [
+        Pose(np.array([0.0, 1.0, 1.5]), x_offset / 2, y_offset / 2, area, np.zeros(3)),
+        Pose(np.array([0.0, 1.1, 1.4]), -x_offset / 2, -y_offset / 2, area, np.full(3, 0.1)),
+    ]
+
+
+def test_a_virtual_target_exactly_on_the_image_border_is_kept():
+    """Dropped only *beyond* the half width / half height."""
+    goal_area = float(2**20)
+    for x, y in [(64.0, 0.0), (0.0, 48.0), (-64.0, -48.0)]:
+        ((u, _),) = build_samples(_pair_at(x, y), goal_area, 64.0, 48.0)
+        np.testing.assert_array_equal(u[2:4], [x, y])
+        assert build_samples(_pair_at(x, y), goal_area, 63.9, 47.9) == []
+
+
+def test_a_pair_whose_sensing_error_equals_the_limit_is_kept(monkeypatch):
+    """The bounds are "at most": a pair exactly at a limit is kept, one ulp over is not."""
+    from testbed import samples as module
+
+    poses, goal_area = _pair_at(20.0, -10.0), float(2**20)
+    adjusted = adjusted_observation(*poses, goal_area)
+    pixels, area = module.sensing_error(*poses, goal_area, adjusted)
+    for name, value in [("MAX_SAMPLE_ERROR", pixels), ("MAX_SAMPLE_AREA_ERROR", area)]:
+        with monkeypatch.context() as patch:
+            patch.setattr(module, name, value)
+            assert len(build_samples(poses, goal_area, 64, 64)) == 1
+            patch.setattr(module, name, np.nextafter(value, 0.0))
+            assert build_samples(poses, goal_area, 64, 64) == []
+
+
+def test_an_unknown_pairs_choice_names_the_choices():
+    with pytest.raises(ValueError, match=r"pairs must be one of .*'all'.*got 'every'"):
+        pair_indices(4, "every")
