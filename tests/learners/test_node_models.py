@@ -42,6 +42,15 @@ def _reference_output(theta, centre, half, x, n_inputs, n_outputs, hidden) -> np
     return np.hstack([h, np.ones((len(h), 1))]) @ v.T
 
 
+def _random_root(shape, seed, **options):
+    """(model, rng, centre, half, n): a feed-forward root with a random box and net."""
+    n, o, hidden = shape
+    rng = np.random.default_rng(seed)
+    model = _net(n, o, hidden, seed, **options)
+    centre, half = _random_node(model, 0, -1, rng)
+    return model, rng, centre, half, n
+
+
 def _random_node(model, node, parent, rng):
     """A node with a random box and random parameters."""
     n = model.n_inputs
@@ -55,12 +64,9 @@ def _random_node(model, node, parent, rng):
 @settings(max_examples=examples(30), deadline=None)
 @given(shapes, st.integers(0, 2**32 - 1))
 def test_feed_forward_prediction_is_the_documented_net(shape, seed):
-    n, o, hidden = shape
-    rng = np.random.default_rng(seed)
-    model = _net(n, o, hidden, seed)
-    centre, half = _random_node(model, 0, -1, rng)
+    model, rng, centre, half, n = _random_root(shape, seed)
     x = centre + half * rng.uniform(-1.5, 1.5, (7, n))
-    expected = _reference_output(_parameters(model, 0), centre, half, x, n, o, hidden)
+    expected = _reference_output(_parameters(model, 0), centre, half, x, *shape)
     np.testing.assert_allclose(model.predict_many(0, x), expected, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(model.predict(0, x[0]), expected[0], rtol=1e-12, atol=1e-12)
 
@@ -68,10 +74,7 @@ def test_feed_forward_prediction_is_the_documented_net(shape, seed):
 @settings(max_examples=examples(30), deadline=None)
 @given(shapes, st.integers(0, 2**32 - 1))
 def test_a_child_starts_as_its_parents_function_on_its_box(shape, seed):
-    n, o, hidden = shape
-    rng = np.random.default_rng(seed)
-    model = _net(n, o, hidden, seed)
-    centre, half = _random_node(model, 0, -1, rng)
+    model, rng, centre, half, n = _random_root(shape, seed)
     # The child's box: one orthant of the parent's (an index-th half-product).
     signs = rng.choice([-1.0, 1.0], n)
     child_centre, child_half = centre + signs * half / 2, half / 2
@@ -111,12 +114,9 @@ def _loss(model, node, theta, start, x, y, decay):
 @settings(max_examples=examples(15), deadline=None)
 @given(shapes, st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.1, 1.0]))
 def test_training_reaches_a_stationary_point_of_the_documented_loss(shape, seed, decay):
-    n, o, hidden = shape
-    rng = np.random.default_rng(seed)
-    model = _net(n, o, hidden, seed, maxiter=3000, weight_decay=decay)
-    centre, half = _random_node(model, 0, -1, rng)
+    model, rng, centre, half, n = _random_root(shape, seed, maxiter=3000, weight_decay=decay)
     x = centre + half * rng.uniform(-1, 1, (12, n))
-    y = np.sin(x @ rng.normal(size=(n, o)))
+    y = np.sin(x @ rng.normal(size=(n, model.n_outputs)))
     start = _parameters(model, 0).copy()
     model.since_training[0] = 3
     model.fit(0, x, y)
