@@ -10,7 +10,7 @@ import numpy as np
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from learners.change_detection import PageHinkley, PageHinkleyBank
+from learners.change_detection import PageHinkley, PageHinkleyBank, RunDetectorBank
 from tests.conftest import examples
 
 
@@ -114,3 +114,124 @@ def test_page_hinkley_defaults_are_the_banks_and_the_documented_ones():
     bank.reset(2, 7)
     assert len(bank.state) == 3 and bank.onset(2) == 7
     assert bank.nbytes == 3 * (56 + 6 * 8 + 6 * 24)
+
+
+class ReferenceRunNode:
+    """One node's run detector and its per-subspace references, from ``RunDetectorBank``'s
+    docstring: runs of evidence samples, one Page-Hinkley step per run."""
+
+    def __init__(self, n_subspaces, time):
+        self.references = [0.0] * n_subspaces  # running mean log error per subspace
+        self.seen = [0] * n_subspaces
+        self.run: list[float] = []  # the current run's evidence
+        self.run_last = None  # time of its last sample
+        self.runs, self.m, self.minimum, self.onset = 0, 0.0, 0.0, time
+
+
+class ReferenceRunDetectors:
+    def __init__(self, *, delta, threshold, clip, memory, warmup, gap, run_length, trained):
+        self.delta, self.threshold, self.clip, self.memory = delta, threshold, clip, memory
+        self.warmup, self.gap, self.run_length, self.trained = warmup, gap, run_length, trained
+        self.nodes: dict[int, ReferenceRunNode] = {}
+
+    def _log_error(self, error, reference):
+        # The error floor is 1e-6 x the subspace's typical (geometric mean) error.
+        return math.log(error + 1e-6 * math.exp(reference) + 1e-300)
+
+    def _close_run(self, node) -> bool:
+        """One Page-Hinkley step on the run's mean excess (clipped); True on an alarm."""
+        excess = min(sum(node.run) / len(node.run), self.clip)
+        alarm = False
+        if node.runs >= self.warmup:
+            node.m += excess - self.delta
+            if node.m <= node.minimum:  # the onset: the end of the latest run at the minimum
+                node.minimum, node.onset = node.m, node.run_last
+            else:
+                alarm = node.m - node.minimum > self.threshold
+        node.runs += 1
+        node.run = []
+        return alarm
+
+    def _evidence(self, node, excess, time) -> bool:
+        alarm = False
+        if node.run and time - node.run_last > self.gap:  # too far from the run: a new one
+            alarm = self._close_run(node)
+        node.run.append(excess)
+        node.run_last = time
+        if len(node.run) >= self.run_length and not alarm:  # a full run
+            alarm = self._close_run(node)
+        return alarm
+
+    def update(self, path, subspaces, errors, time) -> int:
+        nodes = [self.nodes[node] for node in path]
+        trained = [n.seen[i] >= self.trained for n, i in zip(nodes, subspaces, strict=True)]
+        local = max((p for p, ok in enumerate(trained) if ok), default=-1)
+        if local >= 0:
+            reference = nodes[local].references[subspaces[local]]
+            local_excess = self._log_error(errors[local], reference) - reference
+        first = -1
+        for position, (node, index) in enumerate(zip(nodes, subspaces, strict=True)):
+            reference = node.references[index]
+            excess = self._log_error(errors[position], reference) - reference
+            if position <= local:  # confirmed by the local map; deeper nodes give none
+                alarm = self._evidence(node, min(excess, local_excess), time)
+                if alarm and first < 0:
+                    first = position
+            node.seen[index] += 1
+            if node.seen[index] > 1:
+                excess = max(-self.clip, min(self.clip, excess))
+            node.references[index] = reference + excess / min(node.seen[index], self.memory)
+        return first
+
+
+run_options = st.fixed_dictionaries(
+    {
+        "delta": st.sampled_from([0.0, 0.5]),
+        "threshold": st.sampled_from([0.5, 2.0, 12.0]),
+        "clip": st.sampled_from([0.5, 4.0]),
+        "memory": st.integers(1, 6),
+        "warmup": st.integers(0, 3),
+        "gap": st.integers(1, 3),
+        "run_length": st.integers(1, 5),
+        "trained": st.integers(0, 4),
+    }
+)
+
+
+@settings(max_examples=examples(100), deadline=None)
+@given(run_options, error_streams(), st.integers(1, 4), st.data())
+def test_run_detector_bank_equals_the_docstring_reference(parameters, errors, depth, data):
+    """Paths of 1..depth nodes (root first) over 2 subspaces each, gaps in time, restarts."""
+    bank = RunDetectorBank(**parameters, n_subspaces=2)
+    reference = ReferenceRunDetectors(**parameters)
+    for node in range(depth):
+        bank.reset(node, 0)
+        reference.nodes[node] = ReferenceRunNode(2, 0)
+    time, alarms = 0, 0
+    for error in errors:
+        time += data.draw(st.sampled_from([1, 1, 2, 4]))
+        length = data.draw(st.integers(1, depth))
+        path = list(range(length))
+        subspaces = [data.draw(st.integers(0, 1)) for _ in path]
+        scales = [1.0 + position for position in path]  # coarser nodes err more
+        values = [error * scale for scale in scales]
+        first = bank.update(path, subspaces, values, time)
+        assert first == reference.update(path, subspaces, values, time)
+        assert [bank.onset(n) for n in range(depth)] == [
+            reference.nodes[n].onset for n in range(depth)
+        ]
+        if first >= 0:  # the tree chops that node: its detector restarts
+            alarms += 1
+            bank.reset(path[first], time)
+            reference.nodes[path[first]] = ReferenceRunNode(2, time)
+    event(f"alarms: {min(alarms, 2)}")
+
+
+def test_run_detector_bank_defaults_and_size():
+    bank = RunDetectorBank(n_subspaces=4)
+    documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3]  # gap, run_length, delta, ..., trained
+    assert bank.parameters.tolist() == documented
+    bank.reset(10, 3)
+    assert bank.state.shape[1] == 7 and bank.reference.shape[1] == bank.seen.shape[1] == 4
+    assert len(bank.state) >= 11 and bank.onset(10) == 3
+    assert bank.nbytes(3) == 3 * 8 * (7 + 2 * 4)
