@@ -207,3 +207,23 @@ def test_linear_restart_keeps_the_map_and_restores_the_prior_confidence(variance
     model.restart(0)
     np.testing.assert_array_equal(model.weights(0), weights)
     np.testing.assert_array_equal(model.covariance(0), variance * np.eye(3))
+
+
+def test_node_model_defaults_are_the_nested_networks():
+    """A node model built on its own learns like the learner's: the class defaults equal
+    the nested network's documented defaults (the README table; ff_* for the feed-forward
+    nodes), and the learner's feed-forward nodes use the class's weight decay, 1e-3."""
+    import inspect
+
+    from learners.nested import NestedFeedForward, NestedNetwork
+
+    nodes = inspect.signature(FeedForwardNodes).parameters
+    learner = inspect.signature(NestedNetwork).parameters
+    for name in ("hidden", "retrain_every", "maxiter"):
+        assert nodes[name].default == learner[f"ff_{name}"].default, name
+    assert nodes["weight_decay"].default == 1e-3
+    linear = inspect.signature(LinearNodes).parameters
+    for name in ("prior_variance", "forgetting"):
+        assert linear[name].default == learner[name].default, name
+    net = NestedFeedForward(low=-np.ones(2), high=np.ones(2), n_outputs=1, seed=0)
+    assert net.tree.model.weight_decay == 1e-3 and net.tree.model.hidden == 5
