@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
@@ -92,7 +93,7 @@ def test_page_hinkley_bank_equals_the_docstring_reference(parameters, errors, co
 @given(options, error_streams())
 def test_page_hinkley_restarts_after_an_alarm_as_river_does(parameters, errors):
     detector = PageHinkley(**parameters)
-    assert detector.onset == 0 and not detector.drift_detected
+    assert detector.onset == 0 and detector.drift_detected is False
     reference = ReferencePageHinkley(**parameters, time=0)
     alarms = 0
     for n_updates, error in enumerate(errors, start=1):
@@ -104,6 +105,24 @@ def test_page_hinkley_restarts_after_an_alarm_as_river_does(parameters, errors):
             reference = ReferencePageHinkley(**parameters, time=n_updates)
             alarms += 1
     event(f"alarms: {min(alarms, 2)}")
+
+
+def test_a_stream_starting_with_an_exact_fit():
+    """The first error's floor is 1e-6 x a mean error of 0 (no history): log(0 + 1e-300)."""
+    parameters = {"delta": 0.5, "threshold": 3.0, "clip": 5.0, "memory": 4, "warmup": 0}
+    bank, reference = PageHinkleyBank(**parameters), ReferencePageHinkley(**parameters, time=0)
+    bank.reset(0, 0)
+    for time, error in enumerate([0.0, 1.0, 1.0, 2.0], start=1):
+        assert (bank.update([0], [error], time) == 0) == reference.update(error, time)
+        assert bank.onset(0) == reference.onset
+    assert bank.state[0][1] == reference.mean_log
+
+
+def test_page_hinkley_bank_pairs_detectors_and_values_strictly():
+    bank = PageHinkleyBank()
+    bank.reset(1, 0)
+    with pytest.raises(ValueError):
+        bank.update([0, 1], [1.0], 1)
 
 
 def test_page_hinkley_defaults_are_the_banks_and_the_documented_ones():
