@@ -254,3 +254,4 @@ def test_run_detector_bank_defaults_and_size():
     assert bank.state.shape[1] == 7 and bank.reference.shape[1] == bank.seen.shape[1] == 4
     assert len(bank.state) >= 11 and bank.onset(10) == 3
     assert bank.nbytes(3) == 3 * 8 * (7 + 2 * 4)
+    assert RunDetectorBank().nbytes(1) == 8 * (7 + 2)  # one subspace unless told
