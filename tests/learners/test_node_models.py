@@ -217,13 +217,13 @@ def test_node_model_defaults_are_the_nested_networks():
 
     from learners.nested import NestedFeedForward, NestedNetwork
 
-    nodes = inspect.signature(FeedForwardNodes).parameters
     learner = inspect.signature(NestedNetwork).parameters
+    nodes = FeedForwardNodes(2, 1, rng=np.random.default_rng(0))  # the defaults in use
     for name in ("hidden", "retrain_every", "maxiter"):
-        assert nodes[name].default == learner[f"ff_{name}"].default, name
-    assert nodes["weight_decay"].default == 1e-3
-    linear = inspect.signature(LinearNodes).parameters
+        assert getattr(nodes, name) == learner[f"ff_{name}"].default, name
+    assert nodes.weight_decay == 1e-3
+    linear = LinearNodes(2, 1)
     for name in ("prior_variance", "forgetting"):
-        assert linear[name].default == learner[name].default, name
+        assert getattr(linear, name) == learner[name].default, name
     net = NestedFeedForward(low=-np.ones(2), high=np.ones(2), n_outputs=1, seed=0)
     assert net.tree.model.weight_decay == 1e-3 and net.tree.model.hidden == 5
