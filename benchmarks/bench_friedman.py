@@ -5,8 +5,9 @@ output; only the first five inputs matter): global-local-abrupt ("lea", three lo
 changes), global-recurring-abrupt ("gra", a global change and its reversal) and
 global-and-slow-gradual ("gsg", gradual changes over a transition window). For each,
 30,000 samples; every learner predicts each sample before learning it (prequential MAE).
-Learners, same run: the nested network with its defaults, the nested network with
-``chop=False, forgetting=1.0`` (no adaptation but growth), and River's
+Learners, same run: the nested network with its defaults, the same with
+``forgetting=0.998`` (per node, a memory of about 500 of its own samples), the nested network
+with ``chop=False, forgetting=1.0`` (no adaptation but growth), and River's
 HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's budget: nested's MAE
 at most HATR's on all three).
 
@@ -70,16 +71,20 @@ def main() -> None:
     arguments = parser.parse_args()
     count = 6_000 if arguments.quick else SAMPLES
     print(f"FriedmanDrift, {count} samples, seed {arguments.seed}: prequential MAE")
-    print(f"{'drift':>6} {'nested':>8} {'static':>8} {'HATR':>8}   nested <= HATR")
+    print(f"{'drift':>6} {'nested':>8} {'f=0.998':>8} {'static':>8} {'HATR':>8}   nested <= HATR")
     for drift in ("lea", "gra", "gsg"):
         start = time.process_time()
         x, y = friedman(drift, count, arguments.seed)
         nested = nested_mae(x, y)
+        forgetting = nested_mae(x, y, forgetting=0.998)
         static = nested_mae(x, y, chop=False, forgetting=1.0)
         hatr = hatr_mae(x, y, arguments.seed)
         seconds = time.process_time() - start
         verdict = "yes" if nested <= hatr else "NO"
-        print(f"{drift:>6} {nested:8.3f} {static:8.3f} {hatr:8.3f}   {verdict}  ({seconds:.0f} s)")
+        print(
+            f"{drift:>6} {nested:8.3f} {forgetting:8.3f} {static:8.3f} {hatr:8.3f}   {verdict}"
+            f"  ({seconds:.0f} s)"
+        )
 
 
 if __name__ == "__main__":

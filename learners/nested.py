@@ -55,15 +55,12 @@ class NestedNetwork:
         prior_variance: linear nodes' prior parameter variance (ridge towards the parent's
             map with penalty 1 / prior_variance, in local coordinates).
         forgetting: RLS forgetting factor in (0, 1], applied per sample routed through a
-            node, so a node forgets in units of its *own* samples: with the default 0.998
-            every map's effective memory is about 500 of its own samples (the root and the
-            first levels, which see most samples, track slow and global change; deep nodes,
-            which see few, keep nearly all their history and so the multi-resolution
-            accuracy). Gradual drift is what the detector cannot see (a rise of the
-            typical error below ``detector_delta`` per run is tolerated by design, against
-            false chops); forgetting is what tracks it. Measured (issue 13, README
-            "Nested network"): FriedmanDrift prequential MAE gra 2.54 -> 2.24 and gsg 2.68
-            -> 2.53 against 1.0, lea 2.13 -> 2.14; 5-D stationary test MSE +0.2 to 0.3 %.
+            node, so a node forgets in units of its *own* samples (0.998: a memory of
+            about 500 of them). The default 1 (no forgetting) is measured: 0.998 tracks
+            gradual global drift better (FriedmanDrift MAE gra 2.24 vs 2.54, gsg 2.53 vs
+            2.68) but made the detector chop 3 of 6 stationary reach cells of the
+            ``paper`` suite (0 of 6 with 1), and the reach task's refocus was not
+            recovered with either (README "Nested network", Gradual drift).
         max_samples: cap on stored samples (oldest evicted first).
         chop: enable chop-down.
         detector_delta, detector_threshold, detector_clip, detector_memory,
@@ -98,7 +95,7 @@ class NestedNetwork:
         split_threshold_relative: float = 1e-3,
         min_samples_split: int | None = None,
         prior_variance: float = 100.0,
-        forgetting: float = 0.998,
+        forgetting: float = 1.0,
         max_samples: int = 100_000,
         chop: bool = True,
         detector_delta: float = 1.0,

@@ -89,7 +89,7 @@ class ReferenceNestedNetwork:
         split_threshold_relative=1e-3,
         min_samples_split=None,
         prior_variance=100.0,
-        forgetting=0.998,
+        forgetting=1.0,
         max_samples=100_000,
     ):
         self.low = np.array(low, dtype=float)
