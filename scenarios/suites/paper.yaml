@@ -2,8 +2,9 @@
 # (+ the oracle as the lower bound), on the unperturbed plant and under drift.
 # 2 scenarios x 5 learners x 10 seeds = 100 cells of 1000 trials.
 # The camera is "fast" (analytic pinhole projection, held to the rendered one within
-# 0.5 px and 2 % area by the plant's tests) so the suite fits in ~20 minutes on 2 cores;
-# the learners' CPU cost, not the camera, is what this suite compares.
+# 0.5 px and 2 % area by the plant's tests) so the suite fits its 20-minute budget on 2
+# cores (measured: 528 s with 2 workers, README "Measured budgets"); the learners' CPU
+# cost, not the camera, is what this suite compares.
 name: paper
 description: "seed comparison: nested, nested-ff, Kohonen, MLP, oracle; stationary and drift (100 cells)"
 seed: 5
