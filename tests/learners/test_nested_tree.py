@@ -394,7 +394,9 @@ def check_chop(net, point, depth, onset) -> None:
     }
     outside_bins = {b: list(s) for b, s in tree.bins.items() if not in_region(b)}
     region_before = sum(len(s) for b, s in tree.bins.items() if in_region(b))
+    chops_before = net.stats()["n_chops"]
     event = net.chop(point, depth=depth, onset=onset)
+    assert net.stats()["n_chops"] == chops_before + 1  # every chop counted, once
     assert set(event) == {"sample", "onset", "depth", "nodes_removed", "samples_dropped"}
     assert event["onset"] == onset
     assert event["nodes_removed"] == len(removed_keys) and event["depth"] == node_depth
