@@ -90,7 +90,7 @@ def _matrix(
         "learner",
         *(name for name, _ in drifts),
         "mean e3 after first onset (mm)",
-        "mean e1 (mm)",
+        "mean e1 after first onset (mm)",
     ]
     rows = []
     for learner in learners:
