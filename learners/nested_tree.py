@@ -288,7 +288,6 @@ class NestedTree:
 
     def _reset_node(self, node: int) -> None:
         low, high = self.box(node)
-        self.model.ensure_capacity(node + 1)
         self.model.init_node(node, self.parent[node], 0.5 * (low + high), 0.5 * (high - low))
         if self.detectors is not None:
             self.detectors.reset(node, self.time)

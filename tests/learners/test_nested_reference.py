@@ -160,7 +160,7 @@ def drive(config, segments, seed):
         x = segment_inputs(rng, low, high, depth, part["kind"], part["count"], zoom)
         zoom[1] += part["kind"] == "zoom"
         unit = (np.clip(x, low, high) - low) / (high - low)
-        y = amplitude * np.sin(frequency * unit @ coefficients)
+        y = amplitude * (function.get("offset", 0.0) + np.sin(frequency * unit @ coefficients))
         y += rng.normal(0, function["noise"], y.shape)
         scale = max(scale, float(np.abs(y).max()))
         for xi, yi in zip(x, y, strict=True):
@@ -226,6 +226,28 @@ def test_reference_script_reaches_depth_6_and_chops():
     net, _, deepest = drive(config, segments, seed=11)
     assert deepest == 6
     assert len(net.events) == 3 and net.stats()["n_splits"] >= 20
+
+
+@pytest.mark.parametrize("core", ["numpy", "compiled"])
+def test_constant_outputs_split_as_the_reference_at_the_floor(core):
+    """Constant outputs have no variance: the relative split level is then its floor,
+    1e-9 x the mean squared output (documented), and the splits are the reference's."""
+    hyperparameters = dict(
+        max_depth=4,
+        min_samples_split=2,
+        split_threshold=None,
+        split_threshold_relative=0.1,
+        prior_variance=100.0,
+        forgetting=1.0,
+        max_samples=100_000,
+        core=core,
+    )
+    function = dict(amplitude=1.0, frequency=0.0, noise=0.0, offset=3.0)
+    config = (np.zeros(2), np.ones(2), 2, hyperparameters, function)
+    segments = [{"kind": "uniform", "count": 80, "drift": False, "chop": None}] * 3
+    net, _, _ = drive(config, segments, seed=3)
+    assert net.tree.threshold() == pytest.approx(0.1 * 1e-9 * (3.0**2 + 3.0**2), rel=1e-12)
+    assert net.stats()["n_splits"] > 0
 
 
 # -- properties of what the tree learns -------------------------------------------------

@@ -13,7 +13,7 @@ import pickle
 
 import numpy as np
 import pytest
-from hypothesis import event, given, settings
+from hypothesis import currently_in_test_context, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
@@ -136,14 +136,26 @@ def check_invariants(net) -> None:
         containing = [m for m in live if bin_key >> (n * (depth - tree.depth[m])) == tree.prefix[m]]
         assert node == max(containing, key=lambda m: tree.depth[m])
         assert bin_key in tree.groups[node][tree.child_index(node, bin_key)]
+    # Each subspace's count of stored samples: its bins' samples (zero once it has split).
+    for node in live:
+        stored = [0] * tree.n_children
+        for bin_key in (b for group in tree.groups[node].values() for b in group):
+            if tree.depth[node] < depth:
+                index = index_path(bin_key, depth, n)[tree.depth[node]]
+            else:
+                index = 0
+            stored[index] += len(tree.bins[bin_key])
+        assert [tree._group_size(node, i) for i in range(tree.n_children)] == stored
     stats = net.stats()
+    assert stats["n_nodes"] == len(live) and stats["n_samples"] == tree.n_live
+    assert stats["n_bins"] == len(tree.bins)
+    if not currently_in_test_context():  # called from a plain test
+        return
     # Coverage report (pytest --hypothesis-show-statistics): what the examples exercised.
     event(f"nodes: {'1' if len(live) == 1 else '2-9' if len(live) < 10 else '10+'}")
     event(f"depth reached: {max(tree.depth[m] for m in live)}")
     event(f"automatic or manual chops: {min(len(net.events), 5)}")
     event(f"sample cap reached: {tree.time > tree.max_samples}")
-    assert stats["n_nodes"] == len(live) and stats["n_samples"] == tree.n_live
-    assert stats["n_bins"] == len(tree.bins)
 
 
 def learn_checking_automatic_chops(net, x, y) -> None:
@@ -201,7 +213,8 @@ def learn_checking_automatic_chops(net, x, y) -> None:
     np.testing.assert_allclose(
         tree.model.weights(node), expected, rtol=1e-7, atol=1e-7 * (1 + np.abs(expected).max())
     )
-    event(f"automatic chop at depth {chop['depth']}")
+    if currently_in_test_context():
+        event(f"automatic chop at depth {chop['depth']}")
 
 
 # -- strategies -------------------------------------------------------------------------
@@ -504,3 +517,68 @@ def test_automatic_chops_cut_keep_and_restart_as_documented(seed, offset, forget
     event(f"automatic chops: {min(len(net.events), 5)}")
     assert net.events and all(e["sample"] > 800 for e in net.events)
     check_invariants(net)
+
+
+@settings(max_examples=examples(5), deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_a_root_alarm_chops_the_root(seed):
+    """A jump of the function where the root is the only (so the local) map: the root's
+    own detector must raise the alarm, and the chop is checked like every other."""
+    rng = np.random.default_rng(seed)
+    net = NestedNetwork(low=np.zeros(2), high=np.ones(2), n_outputs=1, split_threshold=np.inf)
+    coefficients = rng.normal(size=(2, 1))
+    for sample in range(2000):
+        x = rng.uniform(0, 1, 2)
+        y = x @ coefficients + 0.01 * rng.normal(size=1)
+        learn_checking_automatic_chops(net, x, y + 5 if sample >= 1000 else y)
+    assert net.stats()["n_nodes"] == 1
+    assert [e["depth"] for e in net.events][:1] == [0]
+    assert all(e["sample"] > 1000 for e in net.events)
+    # The onset estimate: the end of a run (<= 40 samples) at the change.
+    assert abs(net.events[0]["onset"] - 1000) <= 40
+
+
+def test_chopped_node_ids_are_reused():
+    """Chop and regrow (recurring drift) must not grow the node tables without bound."""
+    rng = np.random.default_rng(6)
+    net = NestedNetwork(low=np.zeros(2), high=np.ones(2), n_outputs=1, max_depth=4, chop=False)
+    x = rng.uniform(0, 1, (600, 2))
+    y = np.sin(12 * x @ rng.normal(size=(2, 1)))
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    peak = len(net.tree.depth)
+    assert peak == net.stats()["n_nodes"] > 5
+    net.chop(x[0], depth=0, onset=net.tree.time)
+    for xi, yi in zip(x, -y, strict=True):
+        net.learn_one(xi, yi)
+    assert net.stats()["n_nodes"] > 5
+    assert len(net.tree.depth) == max(peak, net.stats()["n_nodes"])
+    check_invariants(net)
+
+
+def test_the_top_edge_is_high_where_low_plus_width_rounds_below_it():
+    low, high = np.array([-7e-17, 0.0]), np.array([1.0, 1.0])
+    assert low[0] + (high[0] - low[0]) < high[0]  # the rounding the documented edge avoids
+    net = NestedNetwork(low=low, high=high, n_outputs=1, max_depth=3)
+    assert np.array_equal(net.tree.box(0)[1], high)
+    net.learn_one(high, np.ones(1))
+    check_invariants(net)
+
+
+@pytest.mark.parametrize("max_depth", [1, 3, 5, 6])
+def test_bin_key_puts_cell_edges_and_the_ulp_below_them_in_the_right_cell(max_depth):
+    """Every edge ``low + width * c / 2^D`` (the documented formula; ``high`` for the last)
+    starts cell c, the float just below it is in cell c - 1, on boxes where the float
+    division lands a cell off (a 1-D bin key is the cell number)."""
+    rng = np.random.default_rng(max_depth)
+    cells = 1 << max_depth
+    boxes = [(-0.7298069899551776, 20.59720637785234), (0.2739233746429086, 0.31548765663120026)]
+    boxes += [(low, low + 10 ** rng.uniform(-3, 3)) for low in rng.uniform(-1e3, 1e3, 300)]
+    for low, high in boxes:
+        tree = NestedNetwork(low=[low], high=[high], n_outputs=1, max_depth=max_depth).tree
+        for c in range(cells + 1):
+            edge = high if c == cells else low + (high - low) * (c / cells)
+            assert tree.bin_key([edge]) == min(c, cells - 1), (low, high, c)
+            below = np.nextafter(edge, -np.inf)
+            if c > 0:
+                assert tree.bin_key([below]) == c - 1, (low, high, c)
