@@ -54,17 +54,22 @@ _DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
 # -- the nested network's detector: matched evidence in runs ----------------------------
 
 #: Columns of a ``RunDetectorBank`` row (per node).
-RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST = 0, 1, 2, 3, 4, 5, 6
-ROW = 7
+RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST, ALARMED = 0, 1, 2, 3, 4, 5, 6, 7
+ROW = 8
 #: Indices into the parameter vector of ``path_update``.
-GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY, WARMUP, TRAINED = 0, 1, 2, 3, 4, 5, 6, 7
-N_PARAMETERS = 8
+GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY, WARMUP, TRAINED, QUORUM, ALONE = range(10)
+N_PARAMETERS = 10
+#: ``path_update``'s answer when a quorum of alarms confirms a change (chop their ancestor).
+QUORUM_REACHED = -2
 
 
 @register_jitable
-def reset_row(row, reference, seen, time) -> None:
-    """Restart one node's detector (its row and its per-subspace references) at ``time``
-    (plain Python: numba compiles this same function for the compiled core)."""
+def reset_row(row, reference, seen, time, tally) -> None:
+    """Restart one node's detector (its row and its per-subspace references) at ``time``;
+    ``tally[0]`` counts the alarmed rows (plain Python: numba compiles this same function
+    for the compiled core)."""
+    if row[ALARMED] != 0.0:
+        tally[0] -= 1.0
     for column in range(ROW):
         row[column] = 0.0
     row[ONSET] = time
@@ -74,13 +79,15 @@ def reset_row(row, reference, seen, time) -> None:
 
 
 @register_jitable
-def path_update(rows, reference, seen, path, subspaces, errors, length, time, parameters):
+def path_update(rows, reference, seen, tally, path, subspaces, errors, length, time, parameters):
     """Feed one sample's errors to the detectors of the nodes on its path.
 
     ``path[:length]``: node ids root -> deepest; ``subspaces[i]``: the sample's child
     index in node ``path[i]``; ``errors[i]``: that node's squared error on the sample
-    before learning it. Returns the position of the shallowest node whose detector
-    raised an alarm, or -1. See ``RunDetectorBank`` for the rules.
+    before learning it; ``tally[0]``: the number of alarmed rows (kept up to date).
+    Returns the position of the shallowest node on the path whose statistic passed the
+    ``alone`` level with this sample (chop it), else ``QUORUM_REACHED`` when an alarm
+    of this sample made a quorum of alarmed detectors, else -1. See ``RunDetectorBank``.
     """
     clip, memory, trained = parameters[CLIP], parameters[MEMORY], parameters[TRAINED]
     # The local map: the deepest node on the path whose subspace here is trained.
@@ -91,7 +98,7 @@ def path_update(rows, reference, seen, path, subspaces, errors, length, time, pa
     if local >= 0:
         node, index = path[local], subspaces[local]
         local_excess = _log_error(errors[local], reference[node, index]) - reference[node, index]
-    first = -1
+    alarmed, alone = False, -1
     for position in range(length):
         node, index = path[position], subspaces[position]
         count, mean = seen[node, index], reference[node, index]
@@ -100,15 +107,21 @@ def path_update(rows, reference, seen, path, subspaces, errors, length, time, pa
         if position <= local:
             # Evidence only as strong as the local map's: a coarse node's error that rises
             # where the local map's does not is covariate shift, not change.
-            alarm = _run_step(rows[node], min(excess, local_excess), time, parameters)
-            if alarm == 1 and first < 0:
-                first = position
+            row = rows[node]
+            if _run_step(row, min(excess, local_excess), time, parameters, tally) == 1:
+                alarmed = True
+                if alone < 0 and row[CUMSUM] - row[MINIMUM] > parameters[ALONE]:
+                    alone = position
         count += 1.0
         if count > 1.0:
             excess = min(max(excess, -clip), clip)
         reference[node, index] = mean + excess / min(count, memory)
         seen[node, index] = count
-    return first
+    if alone >= 0:
+        return alone
+    # One alarm alone is not a change (a sparse node's map bent by samples elsewhere in
+    # its box errs more where it was fitted): a change raises several detectors at once.
+    return QUORUM_REACHED if alarmed and tally[0] >= parameters[QUORUM] else -1
 
 
 @register_jitable
@@ -118,22 +131,24 @@ def _log_error(value, reference):
 
 
 @register_jitable
-def _run_step(row, excess, time, parameters):
+def _run_step(row, excess, time, parameters, tally):
     """Add one evidence sample to the node's current run; close the run when the sample
     starts a new one or fills it. Returns 1 on an alarm."""
     alarm = 0
     if row[RUN_COUNT] > 0.0 and time - row[RUN_LAST] > parameters[GAP]:
-        alarm = _close_run(row, parameters)
+        alarm = _close_run(row, parameters, tally)
     row[RUN_SUM] += excess
     row[RUN_COUNT] += 1.0
     row[RUN_LAST] = time
     if row[RUN_COUNT] >= parameters[RUN_LENGTH] and alarm == 0:
-        alarm = _close_run(row, parameters)
+        alarm = _close_run(row, parameters, tally)
     return alarm
 
 
 @register_jitable
-def _close_run(row, parameters):
+def _close_run(row, parameters, tally):
+    """One Page-Hinkley step on the run's mean excess; the row's alarm state (counted in
+    ``tally``) is whether its statistic is above the threshold now. Returns 1 on an alarm."""
     excess = min(row[RUN_SUM] / row[RUN_COUNT], parameters[CLIP])
     alarm = 0
     if row[RUNS] >= parameters[WARMUP]:
@@ -145,6 +160,8 @@ def _close_run(row, parameters):
             row[ONSET] = row[RUN_LAST]
         elif cumsum - row[MINIMUM] > parameters[THRESHOLD]:
             alarm = 1
+    tally[0] += alarm - row[ALARMED]
+    row[ALARMED] = alarm
     row[RUNS] += 1.0
     row[RUN_SUM] = 0.0
     row[RUN_COUNT] = 0.0
@@ -177,11 +194,30 @@ class RunDetectorBank:
        multiplies the typical error by k is found after about ``threshold / (log k -
        delta)`` runs. The estimated onset is the end of the run at the minimum of ``m``.
 
-    ``NestedTree`` chops the shallowest node on the path that raised an alarm.
+    4. *A quorum of alarms*: a detector is *alarmed* while ``m - min(m) > threshold``
+       (re-decided at each of its runs); a change is confirmed when ``quorum`` detectors
+       are alarmed at once, one of them raised by the current sample. One alarm alone is
+       not a change: in the reach task a sparsely sampled node whose map was bent by a few
+       samples in another part of its box errs persistently more where it was fitted
+       (compound suite, noise only, a depth-2 node of ~50 samples), while a change of
+       the function raises the detectors of several nodes (in the camera refocus of the
+       ``quick`` suite, three to five within a few trials).
+
+       A detector whose statistic passes ``alone`` (far above ``threshold``) confirms
+       a change by itself: a strong local change (a bump in one region) raises one
+       node's statistic by ~3 nats a run, a bent sparse map's by a fraction of that.
+
+    ``NestedTree`` then chops that node, or for a quorum the lowest common ancestor of
+    the alarmed nodes (the root when they lie in different first-level boxes: a global
+    change regrows the whole tree from post-change samples) back to the latest of their
+    onsets (``NestedTree.chop_confirmed``).
 
     Args:
         delta: tolerated rise of a run's mean log error, nats.
         threshold: alarm level of the cumulative excess, nats.
+        quorum: alarmed detectors that confirm a change.
+        alone: level of the cumulative excess at which one detector confirms a change
+            (nats).
         clip: largest excess one run (and one sample, in the reference) contributes, nats.
         memory: samples in a subspace's reference (older ones fade).
         warmup: runs a detector only counts before it may raise an alarm.
@@ -202,11 +238,15 @@ class RunDetectorBank:
         gap: int = 5,
         run_length: int = 40,
         trained: int = 3,
+        quorum: int = 1,
+        alone: float = 12.0,
         n_subspaces: int = 1,
     ):
         self.parameters = np.array(
-            [gap, run_length, delta, threshold, clip, memory, warmup, trained], dtype=float
+            [gap, run_length, delta, threshold, clip, memory, warmup, trained, quorum, alone],
+            dtype=float,
         )
+        self.tally = np.zeros(1)
         self.state = np.zeros((0, ROW))
         self.reference = np.zeros((0, int(n_subspaces)))
         self.seen = np.zeros((0, int(n_subspaces)))
@@ -220,14 +260,17 @@ class RunDetectorBank:
                 new = np.zeros((size, old.shape[1]))
                 new[: len(old)] = old
                 setattr(self, name, new)
-        reset_row(self.state[index], self.reference[index], self.seen[index], float(time))
+        reset_row(
+            self.state[index], self.reference[index], self.seen[index], float(time), self.tally
+        )
 
     def update(self, path, subspaces, errors, time: int) -> int:
-        """``path_update`` on lists; the position of the shallowest alarm or -1."""
+        """``path_update`` on lists: a path position to chop, ``QUORUM_REACHED`` or -1."""
         return path_update(
             self.state,
             self.reference,
             self.seen,
+            self.tally,
             path,
             subspaces,
             errors,
@@ -239,6 +282,10 @@ class RunDetectorBank:
     def onset(self, index: int) -> int:
         """Estimated change onset of detector ``index``: the last sample time before it."""
         return int(self.state[index, ONSET])
+
+    def alarmed(self) -> list[int]:
+        """Indices of the alarmed detectors, ascending."""
+        return np.flatnonzero(self.state[:, ALARMED]).tolist()
 
     def nbytes(self, n_rows: int) -> int:
         """Bytes of ``n_rows`` detectors' state."""

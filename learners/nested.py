@@ -64,11 +64,15 @@ class NestedNetwork:
         max_samples: cap on stored samples (oldest evicted first).
         chop: enable chop-down.
         detector_delta, detector_threshold, detector_clip, detector_memory,
-        detector_warmup, detector_gap, detector_run, detector_trained: the chop-down
-            detector per node (``learners.change_detection.RunDetectorBank``):
+        detector_warmup, detector_gap, detector_run, detector_trained, detector_quorum,
+        detector_alone:
+            the chop-down detector per node (``learners.change_detection.RunDetectorBank``):
             Page-Hinkley on runs of consecutive samples (a burst, a trial) of the log
             error relative to the node's own history in the same subspace, confirmed
-            by the deepest node's. delta, threshold and clip in nats; memory (of the
+            by the deepest node's; a change is confirmed when ``detector_quorum``
+            detectors are alarmed at once, and their lowest common ancestor is chopped
+            (the root for a global change), or when one detector's statistic passes
+            ``detector_alone``. delta, threshold, alone and clip in nats; memory (of the
             references) in samples; warmup in runs; gap (largest spacing within a run)
             and run (most samples in a run) in samples; trained: samples a subspace
             must have seen before its errors count (fewer: the map extrapolates there).
@@ -99,7 +103,9 @@ class NestedNetwork:
         max_samples: int = 100_000,
         chop: bool = True,
         detector_delta: float = 1.0,
-        detector_threshold: float = 20.0,
+        detector_threshold: float = 8.0,
+        detector_quorum: int = 3,
+        detector_alone: float = 40.0,
         detector_clip: float = 4.0,
         detector_memory: int = 100,
         detector_warmup: int = 5,
@@ -124,6 +130,8 @@ class NestedNetwork:
         self.chop_down = chop
         self.detector_delta = detector_delta
         self.detector_threshold = detector_threshold
+        self.detector_quorum = detector_quorum
+        self.detector_alone = detector_alone
         self.detector_clip = detector_clip
         self.detector_memory = detector_memory
         self.detector_warmup = detector_warmup
@@ -182,6 +190,8 @@ class NestedNetwork:
             detectors = RunDetectorBank(
                 delta=self.detector_delta,
                 threshold=self.detector_threshold,
+                quorum=self.detector_quorum,
+                alone=self.detector_alone,
                 clip=self.detector_clip,
                 memory=self.detector_memory,
                 warmup=self.detector_warmup,

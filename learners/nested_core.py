@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.change_detection import RunDetectorBank, path_update, reset_row
+from learners.change_detection import QUORUM_REACHED, RunDetectorBank, path_update, reset_row
 from learners.jit import njit
 from learners.nested_tree import NestedTree
 from learners.node_models import LinearNodes
@@ -37,7 +37,7 @@ CHILD, GROUP, COUNT, NEEDED = 0, 1, 2, 3
 OUT_COUNT, ABS_THRESHOLD, REL_THRESHOLD, FORGETTING = 0, 1, 2, 3
 N_SCALARS = 4
 # Status bits of the learn kernel (negative: bad input, nothing changed).
-CLIPPED, ALARM, SPLIT_CHECK = 1, 2, 4
+CLIPPED, ALARM, SPLIT_CHECK, QUORUM = 1, 2, 4, 8
 BAD_X, BAD_Y = -1, -2
 # ``ints`` = [n, o, D, cells, min_samples_split, has_detector,
 #             spread (cells entries), shifts (D + 1 entries)].
@@ -160,6 +160,7 @@ def learn_linear(
     detectors,
     references,
     seen,
+    tally,
     parameters,
     sample_x,
     sample_y,
@@ -171,7 +172,8 @@ def learn_linear(
     the sample written into the sample arrays at ``slot`` (its bin lists stay Python's).
 
     Returns (status, bin key, deepest node, its subspace index, alarm node): status bits
-    CLIPPED, ALARM (the detector of the alarm node fired: chop it), SPLIT_CHECK (the
+    CLIPPED, ALARM (the alarm node's detector confirmed a change alone: chop it), QUORUM
+    (a quorum of alarms: ``NestedTree.chop_confirmed``), SPLIT_CHECK (the
     deepest node's subspace is due a split check), or BAD_X / BAD_Y with nothing changed.
     """
     n, o, depth = ints[0], ints[1], ints[2]
@@ -249,6 +251,7 @@ def learn_linear(
             detectors,
             references,
             seen,
+            tally,
             path,
             subspaces,
             errors,
@@ -258,6 +261,8 @@ def learn_linear(
         )
         if fired >= 0:
             return status | ALARM, key, deepest, index, path[fired]
+        if fired == QUORUM_REACHED:
+            return status | QUORUM, key, deepest, index, -1
     if length - 1 < depth:
         split_sum[deepest, index] += error
         nodes[deepest, COUNT, index] += 1
@@ -312,9 +317,9 @@ def init_linear_node(state, node, parent, prefix, depth, prior_variance, ints, f
 
 
 @njit(cache=True)
-def reset_detector(rows, reference, seen, node, time):
+def reset_detector(rows, reference, seen, tally, node, time):
     """``RunDetectorBank.reset`` of a row that exists."""
-    reset_row(rows[node], reference[node], seen[node], time)
+    reset_row(rows[node], reference[node], seen[node], time, tally)
 
 
 @njit(cache=True)
@@ -457,6 +462,7 @@ class CompiledTree(NestedTree):
             bank.state,
             bank.reference,
             bank.seen,
+            bank.tally,
             bank.parameters,
             self.sample_x,
             self.sample_y,
@@ -470,6 +476,8 @@ class CompiledTree(NestedTree):
         self._store_slot(slot, key, deepest, index)
         if status & ALARM:
             self.chop(alarm_node, self.detectors.onset(alarm_node))
+        elif status & QUORUM:
+            self.chop_confirmed()
         elif status & SPLIT_CHECK:
             self._consider_split(deepest, index)
         return status
@@ -529,7 +537,9 @@ class CompiledTree(NestedTree):
         bank = self.detectors
         if bank is not None:
             if node < len(bank.state):
-                reset_detector(bank.state, bank.reference, bank.seen, node, float(self.time))
+                reset_detector(
+                    bank.state, bank.reference, bank.seen, bank.tally, node, float(self.time)
+                )
             else:
                 bank.reset(node, self.time)  # grows its arrays
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.change_detection import RunDetectorBank
+from learners.change_detection import QUORUM_REACHED, RunDetectorBank
 
 
 class NestedTree:
@@ -178,10 +178,11 @@ class NestedTree:
         if self.detectors is not None:
             subspaces = [self.child_index(node, bin_key) for node in nodes]
             fired = self.detectors.update(nodes, subspaces, errors, self.time)
-            if fired >= 0:
-                # The shallowest alarm: its subtree holds every deeper one.
-                node = nodes[fired]
-                self.chop(node, self.detectors.onset(node))
+            if fired == QUORUM_REACHED:
+                self.chop_confirmed()
+                return
+            if fired >= 0:  # one detector confirmed a change alone
+                self.chop(nodes[fired], self.detectors.onset(nodes[fired]))
                 return
         for node in due:
             self.model.fit(node, *self._node_samples(node, self.max_train))
@@ -368,6 +369,25 @@ class NestedTree:
             stack.extend(sorted(self.children[child], reverse=True))
         return found
 
+    def chop_confirmed(self) -> dict[str, int]:
+        """Chop after a quorum of alarms: the lowest common ancestor of the alarmed nodes
+        (its subtree holds them all), back to the latest of their onsets (every alarmed
+        detector dates the change at or before it)."""
+        alarmed = self.detectors.alarmed()
+        onset = max(self.detectors.onset(node) for node in alarmed)
+        ancestors = self._ancestors(alarmed[0])
+        for node in alarmed[1:]:
+            mine = set(self._ancestors(node))
+            ancestors = [a for a in ancestors if a in mine]
+        return self.chop(ancestors[-1], onset)
+
+    def _ancestors(self, node: int) -> list[int]:
+        """Root -> ``node``."""
+        chain = [node]
+        while self.parent[chain[-1]] >= 0:
+            chain.append(self.parent[chain[-1]])
+        return chain[::-1]
+
     def chop(self, node: int, onset: int) -> dict[str, int]:
         """Remove ``node``'s subtree, drop its region's samples that arrived at or before
         sample ``onset``, refit ``node`` (from its own map, with the prior's confidence)
@@ -375,6 +395,8 @@ class NestedTree:
         removed = self.subtree(node)
         region = [b for n in [node, *removed] for group in self.groups[n].values() for b in group]
         for child in removed:
+            if self.detectors is not None:  # an alarmed row of a removed node no longer counts
+                self.detectors.reset(child, self.time)
             del self.node_of_key[self.key(child)]
             self.children[child], self.groups[child] = {}, {}
             self._clear_counts(child)

@@ -81,12 +81,12 @@ def test_nested_chops_on_a_change_and_recovers_faster_than_without_chop():
     assert before == curves[False][n_before // window - 1]  # identical until the change
     events = nets[True].events
     assert events and all(event["sample"] > n_before for event in events)
-    # Detected within a few hundred samples per depth-1 region (32 of them share the
-    # stream): the root's own (global linear) error rises only ~e-fold here, below what
-    # its detector must tolerate on the reach task, so the change is found region by
-    # region by the nodes whose error rises ~50-fold.
+    # The change is everywhere: the nodes whose error rises ~50-fold raise a quorum of
+    # alarms in different first-level boxes, so their common ancestor, the root, is chopped
+    # (the root's own global linear error rises only ~e-fold, below what its detector must
+    # tolerate on the reach task).
     assert events[0]["sample"] <= n_before + 2000
-    assert len({event["sample"] for event in events if event["depth"] <= 1}) >= 8
+    assert events[0]["depth"] == 0 and events[0]["onset"] >= n_before - 500
 
     def recovery_window(curve):
         recovered = np.flatnonzero(curve[n_before // window :] <= 1.25 * before)
