@@ -11,7 +11,12 @@ import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from learners.change_detection import PageHinkley, PageHinkleyBank, RunDetectorBank
+from learners.change_detection import (
+    QUORUM_REACHED,
+    PageHinkley,
+    PageHinkleyBank,
+    RunDetectorBank,
+)
 from tests.conftest import examples
 
 
@@ -145,12 +150,16 @@ class ReferenceRunNode:
         self.run: list[float] = []  # the current run's evidence
         self.run_last = None  # time of its last sample
         self.runs, self.m, self.minimum, self.onset = 0, 0.0, 0.0, time
+        self.alarmed = False  # the statistic above the threshold at the latest run
 
 
 class ReferenceRunDetectors:
-    def __init__(self, *, delta, threshold, clip, memory, warmup, gap, run_length, trained):
+    def __init__(
+        self, *, delta, threshold, clip, memory, warmup, gap, run_length, trained, quorum, alone
+    ):
         self.delta, self.threshold, self.clip, self.memory = delta, threshold, clip, memory
         self.warmup, self.gap, self.run_length, self.trained = warmup, gap, run_length, trained
+        self.quorum, self.alone = quorum, alone
         self.nodes: dict[int, ReferenceRunNode] = {}
 
     def _log_error(self, error, reference):
@@ -167,6 +176,7 @@ class ReferenceRunDetectors:
                 node.minimum, node.onset = node.m, node.run_last
             else:
                 alarm = node.m - node.minimum > self.threshold
+        node.alarmed = alarm
         node.runs += 1
         node.run = []
         return alarm
@@ -188,19 +198,23 @@ class ReferenceRunDetectors:
         if local >= 0:
             reference = nodes[local].references[subspaces[local]]
             local_excess = self._log_error(errors[local], reference) - reference
-        first = -1
+        alarmed, alone = False, -1
         for position, (node, index) in enumerate(zip(nodes, subspaces, strict=True)):
             reference = node.references[index]
             excess = self._log_error(errors[position], reference) - reference
             if position <= local:  # confirmed by the local map; deeper nodes give none
-                alarm = self._evidence(node, min(excess, local_excess), time)
-                if alarm and first < 0:
-                    first = position
+                if self._evidence(node, min(excess, local_excess), time):
+                    alarmed = True
+                    if alone < 0 and node.m - node.minimum > self.alone:
+                        alone = position
             node.seen[index] += 1
             if node.seen[index] > 1:
                 excess = max(-self.clip, min(self.clip, excess))
             node.references[index] = reference + excess / min(node.seen[index], self.memory)
-        return first
+        if alone >= 0:  # one detector far above the threshold: a change by itself
+            return alone
+        quorum = sum(node.alarmed for node in self.nodes.values()) >= self.quorum
+        return QUORUM_REACHED if alarmed and quorum else -1
 
 
 run_options = st.fixed_dictionaries(
@@ -213,6 +227,8 @@ run_options = st.fixed_dictionaries(
         "gap": st.integers(1, 3),
         "run_length": st.integers(1, 5),
         "trained": st.integers(0, 4),
+        "quorum": st.integers(1, 3),
+        "alone": st.sampled_from([1.0, 5.0, 1e9]),
     }
 )
 
@@ -239,19 +255,28 @@ def test_run_detector_bank_equals_the_docstring_reference(parameters, errors, de
         assert [bank.onset(n) for n in range(depth)] == [
             reference.nodes[n].onset for n in range(depth)
         ]
-        if first >= 0:  # the tree chops that node: its detector restarts
-            alarms += 1
-            bank.reset(path[first], time)
-            reference.nodes[path[first]] = ReferenceRunNode(2, time)
+        assert bank.alarmed() == [n for n in range(depth) if reference.nodes[n].alarmed]
+        assert bank.tally[0] == len(bank.alarmed())
+        # The tree chops that node, or for a quorum all the alarmed ones (their ancestor):
+        # their detectors restart.
+        chopped = [path[first]] if first >= 0 else []
+        if first == QUORUM_REACHED:
+            chopped = bank.alarmed()
+        for node in chopped:
+            bank.reset(node, time)
+            reference.nodes[node] = ReferenceRunNode(2, time)
+        alarms += bool(chopped)
+        event("quorum" if first == QUORUM_REACHED else "alone" if first >= 0 else "none")
     event(f"alarms: {min(alarms, 2)}")
 
 
 def test_run_detector_bank_defaults_and_size():
     bank = RunDetectorBank(n_subspaces=4)
-    documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3]  # gap, run_length, delta, ..., trained
+    # gap, run_length, delta, threshold, clip, memory, warmup, trained, quorum, alone
+    documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3, 1, 12.0]
     assert bank.parameters.tolist() == documented
     bank.reset(10, 3)
-    assert bank.state.shape[1] == 7 and bank.reference.shape[1] == bank.seen.shape[1] == 4
+    assert bank.state.shape[1] == 8 and bank.reference.shape[1] == bank.seen.shape[1] == 4
     assert len(bank.state) >= 11 and bank.onset(10) == 3
-    assert bank.nbytes(3) == 3 * 8 * (7 + 2 * 4)
-    assert RunDetectorBank().nbytes(1) == 8 * (7 + 2)  # one subspace unless told
+    assert bank.nbytes(3) == 3 * 8 * (8 + 2 * 4)
+    assert RunDetectorBank().nbytes(1) == 8 * (8 + 2)  # one subspace unless told

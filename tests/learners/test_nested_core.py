@@ -85,6 +85,8 @@ def streams(draw):
         forgetting=draw(st.sampled_from([1.0, 0.99])),
         chop=draw(st.booleans()),
         detector_threshold=draw(st.sampled_from([2.0, 12.0])),
+        detector_quorum=draw(st.integers(1, 3)),
+        detector_alone=draw(st.sampled_from([6.0, 40.0])),
         detector_warmup=draw(st.integers(0, 5)),
         detector_trained=draw(st.integers(1, 3)),
     )
