@@ -520,12 +520,14 @@ def test_automatic_chops_cut_keep_and_restart_as_documented(seed, offset, forget
 
 
 @settings(max_examples=examples(5), deadline=None)
-@given(st.integers(0, 2**32 - 1))
-def test_a_root_alarm_chops_the_root(seed):
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["numpy", "compiled"]))
+def test_a_root_alarm_chops_the_root(seed, core):
     """A jump of the function where the root is the only (so the local) map: the root's
     own detector must raise the alarm, and the chop is checked like every other."""
     rng = np.random.default_rng(seed)
-    net = NestedNetwork(low=np.zeros(2), high=np.ones(2), n_outputs=1, split_threshold=np.inf)
+    net = NestedNetwork(
+        low=np.zeros(2), high=np.ones(2), n_outputs=1, split_threshold=np.inf, core=core
+    )
     coefficients = rng.normal(size=(2, 1))
     for sample in range(2000):
         x = rng.uniform(0, 1, 2)
