@@ -57,8 +57,8 @@ _DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
 RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST, ALARMED = 0, 1, 2, 3, 4, 5, 6, 7
 ROW = 8
 #: Indices into the parameter vector of ``path_update``.
-GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY, WARMUP, TRAINED, QUORUM, ALONE = range(10)
-N_PARAMETERS = 10
+GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY, WARMUP, TRAINED, QUORUM, ALONE, WINDOW = range(11)
+N_PARAMETERS = 11
 #: ``path_update``'s answer when a quorum of alarms confirms a change (chop their ancestor).
 QUORUM_REACHED = -2
 
@@ -121,7 +121,21 @@ def path_update(rows, reference, seen, tally, path, subspaces, errors, length, t
         return alone
     # One alarm alone is not a change (a sparse node's map bent by samples elsewhere in
     # its box errs more where it was fitted): a change raises several detectors at once.
-    return QUORUM_REACHED if alarmed and tally[0] >= parameters[QUORUM] else -1
+    quorum = parameters[QUORUM]
+    if alarmed and tally[0] >= quorum and current_alarms(rows, time, parameters) >= quorum:
+        return QUORUM_REACHED
+    return -1
+
+
+@register_jitable
+def current_alarms(rows, time, parameters):
+    """Alarmed detectors whose node had evidence in the last ``window`` samples: an alarm
+    is re-decided only at its node's runs, so one not visited since may be long stale."""
+    count = 0
+    for row in range(rows.shape[0]):
+        if rows[row, ALARMED] != 0.0 and time - rows[row, RUN_LAST] <= parameters[WINDOW]:
+            count += 1
+    return count
 
 
 @register_jitable
@@ -196,7 +210,11 @@ class RunDetectorBank:
 
     4. *A quorum of alarms*: a detector is *alarmed* while ``m - min(m) > threshold``
        (re-decided at each of its runs); a change is confirmed when ``quorum`` detectors
-       are alarmed at once, one of them raised by the current sample. One alarm alone is
+       are alarmed at once, one of them raised by the current sample, each of them with
+       evidence in the last ``window`` samples (an alarm is re-decided only when its node
+       is visited: in the ``quick`` suite's forearm step a depth-3 alarm last visited 538
+       samples earlier, with an onset before the drift, completed a quorum that chopped the
+       root after the arm had recovered). One alarm alone is
        not a change: in the reach task a sparsely sampled node whose map was bent by a few
        samples in another part of its box errs persistently more where it was fitted
        (compound suite, noise only, a depth-2 node of ~50 samples), while a change of
@@ -218,6 +236,8 @@ class RunDetectorBank:
         quorum: alarmed detectors that confirm a change.
         alone: level of the cumulative excess at which one detector confirms a change
             (nats).
+        window: samples since its node's last evidence for which an alarm still counts
+            towards the quorum.
         clip: largest excess one run (and one sample, in the reference) contributes, nats.
         memory: samples in a subspace's reference (older ones fade).
         warmup: runs a detector only counts before it may raise an alarm.
@@ -240,10 +260,23 @@ class RunDetectorBank:
         trained: int = 3,
         quorum: int = 1,
         alone: float = 12.0,
+        window: int = 400,
         n_subspaces: int = 1,
     ):
         self.parameters = np.array(
-            [gap, run_length, delta, threshold, clip, memory, warmup, trained, quorum, alone],
+            [
+                gap,
+                run_length,
+                delta,
+                threshold,
+                clip,
+                memory,
+                warmup,
+                trained,
+                quorum,
+                alone,
+                window,
+            ],
             dtype=float,
         )
         self.tally = np.zeros(1)
@@ -283,9 +316,10 @@ class RunDetectorBank:
         """Estimated change onset of detector ``index``: the last sample time before it."""
         return int(self.state[index, ONSET])
 
-    def alarmed(self) -> list[int]:
-        """Indices of the alarmed detectors, ascending."""
-        return np.flatnonzero(self.state[:, ALARMED]).tolist()
+    def alarmed(self, time: int) -> list[int]:
+        """Indices of the detectors alarmed at ``time`` (``current_alarms``), ascending."""
+        recent = time - self.state[:, RUN_LAST] <= self.parameters[WINDOW]
+        return np.flatnonzero((self.state[:, ALARMED] != 0.0) & recent).tolist()
 
     def nbytes(self, n_rows: int) -> int:
         """Bytes of ``n_rows`` detectors' state."""

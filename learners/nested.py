@@ -65,12 +65,13 @@ class NestedNetwork:
         chop: enable chop-down.
         detector_delta, detector_threshold, detector_clip, detector_memory,
         detector_warmup, detector_gap, detector_run, detector_trained, detector_quorum,
-        detector_alone:
+        detector_alone, detector_window:
             the chop-down detector per node (``learners.change_detection.RunDetectorBank``):
             Page-Hinkley on runs of consecutive samples (a burst, a trial) of the log
             error relative to the node's own history in the same subspace, confirmed
             by the deepest node's; a change is confirmed when ``detector_quorum``
-            detectors are alarmed at once, and their lowest common ancestor is chopped
+            detectors are alarmed at once (each with evidence in the last
+            ``detector_window`` samples), and their lowest common ancestor is chopped
             (the root for a global change), or when one detector's statistic passes
             ``detector_alone``. delta, threshold, alone and clip in nats; memory (of the
             references) in samples; warmup in runs; gap (largest spacing within a run)
@@ -106,6 +107,7 @@ class NestedNetwork:
         detector_threshold: float = 8.0,
         detector_quorum: int = 3,
         detector_alone: float = 40.0,
+        detector_window: int = 400,
         detector_clip: float = 4.0,
         detector_memory: int = 100,
         detector_warmup: int = 5,
@@ -132,6 +134,7 @@ class NestedNetwork:
         self.detector_threshold = detector_threshold
         self.detector_quorum = detector_quorum
         self.detector_alone = detector_alone
+        self.detector_window = detector_window
         self.detector_clip = detector_clip
         self.detector_memory = detector_memory
         self.detector_warmup = detector_warmup
@@ -192,6 +195,7 @@ class NestedNetwork:
                 threshold=self.detector_threshold,
                 quorum=self.detector_quorum,
                 alone=self.detector_alone,
+                window=self.detector_window,
                 clip=self.detector_clip,
                 memory=self.detector_memory,
                 warmup=self.detector_warmup,

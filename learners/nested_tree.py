@@ -372,7 +372,7 @@ class NestedTree:
         """Chop after a quorum of alarms: the lowest common ancestor of the alarmed nodes
         (its subtree holds them all), back to the latest of their onsets (every alarmed
         detector dates the change at or before it)."""
-        alarmed = self.detectors.alarmed()
+        alarmed = self.detectors.alarmed(self.time)
         onset = max(self.detectors.onset(node) for node in alarmed)
         ancestors = self._ancestors(alarmed[0])
         for node in alarmed[1:]:

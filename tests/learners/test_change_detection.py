@@ -12,6 +12,7 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from learners.change_detection import (
+    ALARMED,
     QUORUM_REACHED,
     PageHinkley,
     PageHinkleyBank,
@@ -155,11 +156,23 @@ class ReferenceRunNode:
 
 class ReferenceRunDetectors:
     def __init__(
-        self, *, delta, threshold, clip, memory, warmup, gap, run_length, trained, quorum, alone
+        self,
+        *,
+        delta,
+        threshold,
+        clip,
+        memory,
+        warmup,
+        gap,
+        run_length,
+        trained,
+        quorum,
+        alone,
+        window,
     ):
         self.delta, self.threshold, self.clip, self.memory = delta, threshold, clip, memory
         self.warmup, self.gap, self.run_length, self.trained = warmup, gap, run_length, trained
-        self.quorum, self.alone = quorum, alone
+        self.quorum, self.alone, self.window = quorum, alone, window
         self.nodes: dict[int, ReferenceRunNode] = {}
 
     def _log_error(self, error, reference):
@@ -213,8 +226,16 @@ class ReferenceRunDetectors:
             node.references[index] = reference + excess / min(node.seen[index], self.memory)
         if alone >= 0:  # one detector far above the threshold: a change by itself
             return alone
-        quorum = sum(node.alarmed for node in self.nodes.values()) >= self.quorum
+        quorum = len(self.current_alarms(time)) >= self.quorum
         return QUORUM_REACHED if alarmed and quorum else -1
+
+    def current_alarms(self, time) -> list[int]:
+        """Alarmed nodes with evidence in the last ``window`` samples."""
+        return [
+            index
+            for index, node in sorted(self.nodes.items())
+            if node.alarmed and time - node.run_last <= self.window
+        ]
 
 
 run_options = st.fixed_dictionaries(
@@ -229,6 +250,7 @@ run_options = st.fixed_dictionaries(
         "trained": st.integers(0, 4),
         "quorum": st.integers(1, 3),
         "alone": st.sampled_from([1.0, 5.0, 1e9]),
+        "window": st.sampled_from([0, 3, 10**9]),
     }
 )
 
@@ -255,13 +277,14 @@ def test_run_detector_bank_equals_the_docstring_reference(parameters, errors, de
         assert [bank.onset(n) for n in range(depth)] == [
             reference.nodes[n].onset for n in range(depth)
         ]
-        assert bank.alarmed() == [n for n in range(depth) if reference.nodes[n].alarmed]
-        assert bank.tally[0] == len(bank.alarmed())
+        assert bank.alarmed(time) == reference.current_alarms(time)
+        flags = [n for n in range(depth) if reference.nodes[n].alarmed]
+        assert bank.tally[0] == len(flags) == np.count_nonzero(bank.state[:depth, ALARMED])
         # The tree chops that node, or for a quorum all the alarmed ones (their ancestor):
         # their detectors restart.
         chopped = [path[first]] if first >= 0 else []
         if first == QUORUM_REACHED:
-            chopped = bank.alarmed()
+            chopped = bank.alarmed(time)
         for node in chopped:
             bank.reset(node, time)
             reference.nodes[node] = ReferenceRunNode(2, time)
@@ -272,8 +295,8 @@ def test_run_detector_bank_equals_the_docstring_reference(parameters, errors, de
 
 def test_run_detector_bank_defaults_and_size():
     bank = RunDetectorBank(n_subspaces=4)
-    # gap, run_length, delta, threshold, clip, memory, warmup, trained, quorum, alone
-    documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3, 1, 12.0]
+    # gap, run_length, delta, threshold, clip, memory, warmup, trained, quorum, alone, window
+    documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3, 1, 12.0, 400]
     assert bank.parameters.tolist() == documented
     bank.reset(10, 3)
     assert bank.state.shape[1] == 8 and bank.reference.shape[1] == bank.seen.shape[1] == 4

@@ -87,6 +87,7 @@ def streams(draw):
         detector_threshold=draw(st.sampled_from([2.0, 12.0])),
         detector_quorum=draw(st.integers(1, 3)),
         detector_alone=draw(st.sampled_from([6.0, 40.0])),
+        detector_window=draw(st.sampled_from([40, 400])),
         detector_warmup=draw(st.integers(0, 5)),
         detector_trained=draw(st.integers(1, 3)),
     )
