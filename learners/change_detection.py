@@ -227,8 +227,9 @@ class RunDetectorBank:
 
     ``NestedTree`` then chops that node, or for a quorum the lowest common ancestor of
     the alarmed nodes (the root when they lie in different first-level boxes: a global
-    change regrows the whole tree from post-change samples) back to the latest of their
-    onsets (``NestedTree.chop_confirmed``).
+    change regrows the whole tree) back to the latest of their onsets
+    (``NestedTree.chop_confirmed``; a rarely visited node's onset can predate the change,
+    and the region then keeps some pre-change samples).
 
     Args:
         delta: tolerated rise of a run's mean log error, nats.
