@@ -54,8 +54,8 @@ _DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
 # -- the nested network's detector: matched evidence in runs ----------------------------
 
 #: Columns of a ``RunDetectorBank`` row (per node).
-RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST, ALARMED = 0, 1, 2, 3, 4, 5, 6, 7
-ROW = 8
+RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST, ALARMED, RAISED = range(9)
+ROW = 9
 #: Indices into the parameter vector of ``path_update``.
 GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY, WARMUP, TRAINED, QUORUM, ALONE, WINDOW = range(11)
 N_PARAMETERS = 11
@@ -174,6 +174,8 @@ def _close_run(row, parameters, tally):
             row[ONSET] = row[RUN_LAST]
         elif cumsum - row[MINIMUM] > parameters[THRESHOLD]:
             alarm = 1
+    if alarm == 1 and row[ALARMED] == 0.0:
+        row[RAISED] = row[RUN_LAST]
     tally[0] += alarm - row[ALARMED]
     row[ALARMED] = alarm
     row[RUNS] += 1.0
@@ -227,9 +229,8 @@ class RunDetectorBank:
 
     ``NestedTree`` then chops that node, or for a quorum the lowest common ancestor of
     the alarmed nodes (the root when they lie in different first-level boxes: a global
-    change regrows the whole tree) back to the latest of their onsets
-    (``NestedTree.chop_confirmed``; a rarely visited node's onset can predate the change,
-    and the region then keeps some pre-change samples).
+    change regrows the whole tree) back to the first time one of their alarms was raised
+    (``NestedTree.chop_confirmed`` says why).
 
     Args:
         delta: tolerated rise of a run's mean log error, nats.
@@ -316,6 +317,11 @@ class RunDetectorBank:
     def onset(self, index: int) -> int:
         """Estimated change onset of detector ``index``: the last sample time before it."""
         return int(self.state[index, ONSET])
+
+    def raised(self, index: int) -> int:
+        """Sample time at which detector ``index``'s current alarm was raised (the end of
+        the run whose step passed the threshold)."""
+        return int(self.state[index, RAISED])
 
     def alarmed(self, time: int) -> list[int]:
         """Indices of the detectors alarmed at ``time`` (``current_alarms``), ascending."""

@@ -370,15 +370,22 @@ class NestedTree:
 
     def chop_confirmed(self) -> dict[str, int]:
         """Chop after a quorum of alarms: the lowest common ancestor of the alarmed nodes
-        (its subtree holds them all), back to the latest of their onsets (every alarmed
-        detector dates the change at or before it)."""
+        (its subtree holds them all), back to the earliest time one of them was raised."""
         alarmed = self.detectors.alarmed(self.time)
-        onset = max(self.detectors.onset(node) for node in alarmed)
         ancestors = self._ancestors(alarmed[0])
         for node in alarmed[1:]:
             mine = set(self._ancestors(node))
             ancestors = [a for a in ancestors if a in mine]
-        return self.chop(ancestors[-1], onset)
+        # A change comes after every alarmed detector's onset estimate and, if it raised
+        # them all, before the first of their raises. Erring late drops the few samples
+        # after the change but before the first raise; erring early keeps samples from
+        # before the change, and those hold the regrown maps back: on the reach task's
+        # camera refocus (rendered camera, seed 0) the latest onset was 437 samples before
+        # the change, and chopped back to it the root never recovered (chopped back to the
+        # change itself, it recovered within 50 trials).
+        onset = max(self.detectors.onset(node) for node in alarmed)
+        raised = min(self.detectors.raised(node) for node in alarmed)
+        return self.chop(ancestors[-1], max(onset, raised))
 
     def _ancestors(self, node: int) -> list[int]:
         """Root -> ``node``."""

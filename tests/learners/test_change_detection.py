@@ -152,6 +152,7 @@ class ReferenceRunNode:
         self.run_last = None  # time of its last sample
         self.runs, self.m, self.minimum, self.onset = 0, 0.0, 0.0, time
         self.alarmed = False  # the statistic above the threshold at the latest run
+        self.raised = None  # when the current alarm was raised (the end of its run)
 
 
 class ReferenceRunDetectors:
@@ -189,6 +190,8 @@ class ReferenceRunDetectors:
                 node.minimum, node.onset = node.m, node.run_last
             else:
                 alarm = node.m - node.minimum > self.threshold
+        if alarm and not node.alarmed:
+            node.raised = node.run_last
         node.alarmed = alarm
         node.runs += 1
         node.run = []
@@ -238,6 +241,10 @@ class ReferenceRunDetectors:
         ]
 
 
+def flags_of(reference, depth) -> list[int]:
+    return [n for n in range(depth) if reference.nodes[n].alarmed]
+
+
 run_options = st.fixed_dictionaries(
     {
         "delta": st.sampled_from([0.0, 0.5]),
@@ -278,7 +285,9 @@ def test_run_detector_bank_equals_the_docstring_reference(parameters, errors, de
             reference.nodes[n].onset for n in range(depth)
         ]
         assert bank.alarmed(time) == reference.current_alarms(time)
-        flags = [n for n in range(depth) if reference.nodes[n].alarmed]
+        for n in flags_of(reference, depth):
+            assert bank.raised(n) == reference.nodes[n].raised
+        flags = flags_of(reference, depth)
         assert bank.tally[0] == len(flags) == np.count_nonzero(bank.state[:depth, ALARMED])
         # The tree chops that node, or for a quorum all the alarmed ones (their ancestor):
         # their detectors restart.
@@ -299,7 +308,7 @@ def test_run_detector_bank_defaults_and_size():
     documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3, 1, 12.0, 400]
     assert bank.parameters.tolist() == documented
     bank.reset(10, 3)
-    assert bank.state.shape[1] == 8 and bank.reference.shape[1] == bank.seen.shape[1] == 4
+    assert bank.state.shape[1] == 9 and bank.reference.shape[1] == bank.seen.shape[1] == 4
     assert len(bank.state) >= 11 and bank.onset(10) == 3
-    assert bank.nbytes(3) == 3 * 8 * (8 + 2 * 4)
-    assert RunDetectorBank().nbytes(1) == 8 * (8 + 2)  # one subspace unless told
+    assert bank.nbytes(3) == 3 * 8 * (9 + 2 * 4)
+    assert RunDetectorBank().nbytes(1) == 8 * (9 + 2)  # one subspace unless told

@@ -86,7 +86,10 @@ def test_nested_chops_on_a_change_and_recovers_faster_than_without_chop():
     # (the root's own global linear error rises only ~e-fold, below what its detector must
     # tolerate on the reach task).
     assert events[0]["sample"] <= n_before + 2000
-    assert events[0]["depth"] == 0 and events[0]["onset"] >= n_before - 500
+    assert events[0]["depth"] == 0
+    # Chopped back to the first raise among the quorum: after the change (no sample from
+    # before it kept), before the chop.
+    assert n_before <= events[0]["onset"] < events[0]["sample"]
 
     def recovery_window(curve):
         recovered = np.flatnonzero(curve[n_before // window :] <= 1.25 * before)
