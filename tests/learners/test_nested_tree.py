@@ -17,6 +17,7 @@ from hypothesis import currently_in_test_context, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
+from learners.change_detection import ALARMED, ONSET, RAISED, RUN_LAST
 from learners.nested import NestedFeedForward, NestedNetwork
 from tests.conftest import examples
 
@@ -584,3 +585,49 @@ def test_bin_key_puts_cell_edges_and_the_ulp_below_them_in_the_right_cell(max_de
             below = np.nextafter(edge, -np.inf)
             if c > 0:
                 assert tree.bin_key([below]) == c - 1, (low, high, c)
+
+
+def common_path(paths) -> list[int]:
+    """The longest index path every one of ``paths`` starts with."""
+    common = []
+    for indices in zip(*paths, strict=False):
+        if len(set(indices)) > 1:
+            break
+        common.append(indices[0])
+    return common
+
+
+@pytest.mark.parametrize(
+    "onsets, raises", [([10, 50, 30], [200, 120, 300]), ([10, 150, 30], [200, 120, 300])]
+)
+def test_a_quorum_chops_the_common_ancestor_back_to_the_first_raise(onsets, raises):
+    """``chop_confirmed`` on alarms set by hand: the node cut is the lowest common ancestor
+    of all the alarmed nodes (from their own index paths), the onset the earliest raise
+    but not before any onset estimate (``NestedTree.chop_confirmed``)."""
+    rng = np.random.default_rng(8)
+    net = NestedNetwork(low=np.zeros(2), high=np.ones(2), n_outputs=1, max_depth=5)
+    x = np.vstack([rng.uniform(0, 1, (800, 2)), rng.uniform(0.3, 0.45, (800, 2))])
+    for xi in x:
+        net.learn_one(xi, np.sin(12 * xi[:1] * xi[1:]))
+    tree = net.tree
+    assert not net.events
+    paths = {m: index_path(tree.prefix[m], tree.depth[m], 2) for m in tree.live_nodes()}
+    # Three nodes, ascending ids, whose middle one moves the common ancestor up.
+    triples = [
+        t
+        for t in itertools.combinations(sorted(paths), 3)
+        if len(common_path([paths[t[0]], paths[t[2]]])) > len(common_path([paths[m] for m in t]))
+        and len(common_path([paths[m] for m in t])) > 0
+    ]
+    assert triples
+    triple = triples[0]
+    common = common_path([paths[m] for m in triple])
+    ancestor = next(m for m, path in paths.items() if path == common)
+    state = tree.detectors.state
+    for node, onset, raised in zip(triple, onsets, raises, strict=True):
+        state[node, [ALARMED, RUN_LAST, ONSET, RAISED]] = 1, tree.time, onset, raised
+    removed = len(tree.subtree(ancestor))
+    event = tree.chop_confirmed()
+    assert event["depth"] == tree.depth[ancestor] and event["nodes_removed"] == removed
+    assert event["onset"] == max(max(onsets), min(raises))
+    check_invariants(net)
