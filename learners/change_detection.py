@@ -216,9 +216,9 @@ class RunDetectorBank:
        evidence in the last ``window`` samples (an alarm is re-decided only when its node
        is visited: in the ``quick`` suite's forearm step a depth-3 alarm last visited 538
        samples earlier, with an onset before the drift, completed a quorum that chopped the
-       root after the arm had recovered). One alarm alone is
-       not a change: in the reach task a sparsely sampled node whose map was bent by a few
-       samples in another part of its box errs persistently more where it was fitted
+       root after the arm had recovered). One alarm alone is not a change: in the reach
+       task a sparsely sampled node whose map was bent by a few samples in another part
+       of its box errs persistently more where it was fitted
        (compound suite, noise only, a depth-2 node of ~50 samples), while a change of
        the function raises the detectors of several nodes (in the camera refocus of the
        ``quick`` suite, three to five within a few trials).
