@@ -7,9 +7,11 @@ global-and-slow-gradual ("gsg", gradual changes over a transition window). For e
 30,000 samples; every learner predicts each sample before learning it (prequential MAE).
 Learners, same run: the nested network with its defaults, the same with
 ``forgetting=0.998`` (per node, a memory of about 500 of its own samples), the nested network
-with ``chop=False, forgetting=1.0`` (no adaptation but growth), and River's
-HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's budget: nested's MAE
-at most HATR's on all three).
+with ``chop=False, forgetting=1.0`` (no adaptation but growth), the nested network with
+``NOISY`` (a strong prior and early splits for noisy outputs, and a more sensitive detector:
+chosen on these streams, so not a held-out result; they hurt the noise-free reach task, see
+the README), and River's HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's
+budget: nested's MAE, with its defaults, at most HATR's on all three).
 
 Usage: python benchmarks/bench_friedman.py [--quick] [--seed N]
 """
@@ -27,6 +29,15 @@ SAMPLES = 30_000
 # Change points in samples (River's defaults are for 150k-sample streams).
 POSITIONS = {"lea": (10_000, 20_000, 25_000), "gra": (10_000, 20_000), "gsg": (10_000, 20_000)}
 TRANSITION = 5_000
+#: Hyperparameters for noisy outputs: a prior of variance 1 (ridge penalty 1 towards the
+#: parent's map), splits after 4 samples, and a detector that tolerates a rise of half a
+#: nat per run (not one) and lets one node confirm a change at 20 nats (not 40).
+NOISY = {
+    "prior_variance": 1.0,
+    "min_samples_split": 4,
+    "detector_delta": 0.5,
+    "detector_alone": 20.0,
+}
 
 
 def friedman(drift: str, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -71,18 +82,23 @@ def main() -> None:
     arguments = parser.parse_args()
     count = 6_000 if arguments.quick else SAMPLES
     print(f"FriedmanDrift, {count} samples, seed {arguments.seed}: prequential MAE")
-    print(f"{'drift':>6} {'nested':>8} {'f=0.998':>8} {'static':>8} {'HATR':>8}   nested <= HATR")
+    print(
+        f"{'drift':>6} {'nested':>8} {'f=0.998':>8} {'static':>8} {'noisy':>8} {'HATR':>8}"
+        "   nested <= HATR"
+    )
     for drift in ("lea", "gra", "gsg"):
         start = time.process_time()
         x, y = friedman(drift, count, arguments.seed)
         nested = nested_mae(x, y)
         forgetting = nested_mae(x, y, forgetting=0.998)
         static = nested_mae(x, y, chop=False, forgetting=1.0)
+        noisy = nested_mae(x, y, **NOISY)
         hatr = hatr_mae(x, y, arguments.seed)
         seconds = time.process_time() - start
         verdict = "yes" if nested <= hatr else "NO"
         print(
-            f"{drift:>6} {nested:8.3f} {forgetting:8.3f} {static:8.3f} {hatr:8.3f}   {verdict}"
+            f"{drift:>6} {nested:8.3f} {forgetting:8.3f} {static:8.3f} {noisy:8.3f} {hatr:8.3f}"
+            f"   {verdict}"
             f"  ({seconds:.0f} s)"
         )
 

@@ -78,10 +78,12 @@ class LinearNodes(_NodeArrays):
             local coordinate); the batch equivalent is ridge regression towards the prior
             map with penalty ``1 / prior_variance``. Measured (issue 13; 20k samples of a
             5-D function with outputs of order 1 and noise 0.1, test MSE): 100 -> 0.0177,
-            10 -> 0.0168, 1 -> 0.0124. The default stays 100 because the prior is in output
-            units: 1 is strong shrinkage for outputs of larger scale (pixels, millimetres)
-            and slows every new child's departure from its parent's map; a prior relative
-            to the output variance would be the scale-free choice (not done).
+            10 -> 0.0168, 1 -> 0.0124. The default stays 100 because the prior never fades
+            (with forgetting 1) and the reach task is noise-free: there 1 biases every deep
+            node for ever (``quick``, fast camera: e3 0.51 mm before the drift vs 0.32 mm,
+            neither drift recovered). Priors set from the output variance over the recent
+            prediction error, or chosen by leave-one-out at each split, did no better there
+            (README, FriedmanDrift).
         forgetting: RLS forgetting factor in (0, 1]; 1 = no forgetting. Per update of the
             node: each sample the node learns divides P by it, so older samples weigh
             ``forgetting^k`` after k more (``fit`` is the batch equivalent). P stays exactly
