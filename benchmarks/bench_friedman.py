@@ -4,7 +4,9 @@ The three drift types of ``river.datasets.synth.FriedmanDrift`` (10 inputs in [0
 output; only the first five inputs matter): global-local-abrupt ("lea", three local
 changes), global-recurring-abrupt ("gra", a global change and its reversal) and
 global-and-slow-gradual ("gsg", gradual changes over a transition window). For each,
-30,000 samples; every learner predicts each sample before learning it (prequential MAE).
+30,000 samples and ``--seeds`` streams (3; River's HATR alone ranges 1.99-2.27 on lea over
+seeds 42, 1, 2, so one stream decides nothing); every learner predicts each sample before
+learning it (prequential MAE).
 Learners, same run: the nested network with its defaults, the same with
 ``forgetting=0.998`` (per node, a memory of about 500 of its own samples), the nested network
 with ``chop=False, forgetting=1.0`` (no adaptation but growth), the nested network with
@@ -13,7 +15,7 @@ chosen on these streams, so not a held-out result; they hurt the noise-free reac
 the README), and River's HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's
 budget: nested's MAE, with its defaults, at most HATR's on all three).
 
-Usage: python benchmarks/bench_friedman.py [--quick] [--seed N]
+Usage: python benchmarks/bench_friedman.py [--quick] [--seed N] [--seeds K]
 """
 
 from __future__ import annotations
@@ -75,31 +77,45 @@ def hatr_mae(x, y, seed: int) -> float:
     return total / len(x)
 
 
+LEARNERS = {
+    "nested": {},
+    "f=0.998": {"forgetting": 0.998},
+    "static": {"chop": False, "forgetting": 1.0},
+    "noisy": NOISY,
+}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="6,000 samples per stream")
-    parser.add_argument("--seed", type=int, default=42)
+    parser.add_argument("--seed", type=int, default=42, help="first stream seed")
+    parser.add_argument("--seeds", type=int, default=3, help="streams per drift type")
     arguments = parser.parse_args()
     count = 6_000 if arguments.quick else SAMPLES
-    print(f"FriedmanDrift, {count} samples, seed {arguments.seed}: prequential MAE")
-    print(
-        f"{'drift':>6} {'nested':>8} {'f=0.998':>8} {'static':>8} {'noisy':>8} {'HATR':>8}"
-        "   nested <= HATR"
-    )
+    seeds = range(arguments.seed, arguments.seed + arguments.seeds)
+    print(f"FriedmanDrift, {count} samples, seeds {seeds.start}-{seeds.stop - 1}: prequential MAE")
+    columns = [*LEARNERS, "HATR"]
+    print(f"{'drift':>6} {'seed':>5} " + " ".join(f"{c:>8}" for c in columns) + "   nested <= HATR")
     for drift in ("lea", "gra", "gsg"):
-        start = time.process_time()
-        x, y = friedman(drift, count, arguments.seed)
-        nested = nested_mae(x, y)
-        forgetting = nested_mae(x, y, forgetting=0.998)
-        static = nested_mae(x, y, chop=False, forgetting=1.0)
-        noisy = nested_mae(x, y, **NOISY)
-        hatr = hatr_mae(x, y, arguments.seed)
-        seconds = time.process_time() - start
-        verdict = "yes" if nested <= hatr else "NO"
+        results = []
+        for seed in seeds:
+            start = time.process_time()
+            x, y = friedman(drift, count, seed)
+            row = [nested_mae(x, y, **kw) for kw in LEARNERS.values()] + [hatr_mae(x, y, seed)]
+            results.append(row)
+            verdict = "yes" if row[0] <= row[-1] else "NO"
+            seconds = time.process_time() - start
+            print(
+                f"{drift:>6} {seed:>5} "
+                + " ".join(f"{v:8.3f}" for v in row)
+                + f"   {verdict}  ({seconds:.0f} s)"
+            )
+        mean = np.mean(results, axis=0)
+        wins = sum(row[0] <= row[-1] for row in results)
         print(
-            f"{drift:>6} {nested:8.3f} {forgetting:8.3f} {static:8.3f} {noisy:8.3f} {hatr:8.3f}"
-            f"   {verdict}"
-            f"  ({seconds:.0f} s)"
+            f"{drift:>6} {'mean':>5} "
+            + " ".join(f"{v:8.3f}" for v in mean)
+            + f"   {wins} of {len(results)} seeds"
         )
 
 
