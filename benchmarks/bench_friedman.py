@@ -10,10 +10,10 @@ learning it (prequential MAE).
 Learners, same run: the nested network with its defaults, the same with
 ``forgetting=0.998`` (per node, a memory of about 500 of its own samples), the nested network
 with ``chop=False, forgetting=1.0`` (no adaptation but growth), the nested network with
-``NOISY`` (a strong prior and early splits for noisy outputs, and a more sensitive detector:
-chosen on these streams, so not a held-out result; they hurt the noise-free reach task, see
-the README), and River's HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's
-budget: nested's MAE, with its defaults, at most HATR's on all three).
+``NOISY`` (a strong prior and early splits for noisy outputs: chosen on these streams, so
+not a held-out result; they hurt the noise-free reach task, see the README), and River's
+HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's budget: nested's MAE,
+with its defaults, at most HATR's on all three).
 
 Usage: python benchmarks/bench_friedman.py [--quick] [--seed N] [--seeds K]
 """
@@ -32,14 +32,8 @@ SAMPLES = 30_000
 POSITIONS = {"lea": (10_000, 20_000, 25_000), "gra": (10_000, 20_000), "gsg": (10_000, 20_000)}
 TRANSITION = 5_000
 #: Hyperparameters for noisy outputs: a prior of variance 1 (ridge penalty 1 towards the
-#: parent's map), splits after 4 samples, and a detector that tolerates a rise of half a
-#: nat per run (not one) and lets one node confirm a change at 20 nats (not 40).
-NOISY = {
-    "prior_variance": 1.0,
-    "min_samples_split": 4,
-    "detector_delta": 0.5,
-    "detector_alone": 20.0,
-}
+#: parent's map) and splits after 4 samples.
+NOISY = {"prior_variance": 1.0, "min_samples_split": 4}
 
 
 def friedman(drift: str, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:

@@ -42,6 +42,7 @@ from math import exp, log
 
 import numpy as np
 from numba.extending import register_jitable
+from scipy.special import polygamma
 
 # Keeps log(0) finite when a perfect fit stays perfect (then g is constant: no change).
 _TINY = 1e-300
@@ -57,8 +58,11 @@ _DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
 RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST, ALARMED, RAISED = range(9)
 ROW = 9
 #: Indices into the parameter vector of ``path_update``.
-GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY, WARMUP, TRAINED, QUORUM, ALONE, WINDOW = range(11)
-N_PARAMETERS = 11
+GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY = range(6)
+WARMUP, TRAINED, QUORUM, ALONE, WINDOW, SCALE = range(6, 12)
+N_PARAMETERS = 12
+#: The output count the detector's nats are calibrated at (the reach task's three joints).
+CALIBRATED_OUTPUTS = 3
 #: ``path_update``'s answer when a quorum of alarms confirms a change (chop their ancestor).
 QUORUM_REACHED = -2
 
@@ -106,9 +110,11 @@ def path_update(rows, reference, seen, tally, path, subspaces, errors, length, t
         excess = value_log - mean
         if position <= local:
             # Evidence only as strong as the local map's: a coarse node's error that rises
-            # where the local map's does not is covariate shift, not change.
+            # where the local map's does not is covariate shift, not change. In units of
+            # the log error's noise at the calibrated output count (``evidence_scale``).
             row = rows[node]
-            if _run_step(row, min(excess, local_excess), time, parameters, tally) == 1:
+            evidence = min(excess, local_excess) / parameters[SCALE]
+            if _run_step(row, evidence, time, parameters, tally) == 1:
                 alarmed = True
                 if alone < 0 and row[CUMSUM] - row[MINIMUM] > parameters[ALONE]:
                     alone = position
@@ -136,6 +142,25 @@ def current_alarms(rows, time, parameters):
         if rows[row, ALARMED] != 0.0 and time - rows[row, RUN_LAST] <= parameters[WINDOW]:
             count += 1
     return count
+
+
+def evidence_scale(n_outputs: int) -> float:
+    """How much noisier the log squared error of ``n_outputs`` outputs is than that of the
+    calibrated count (``CALIBRATED_OUTPUTS``), for independent Gaussian residuals of equal
+    variance: sd(log chi2_o) / sd(log chi2_3), where sd(log chi2_k) = sqrt(trigamma(k / 2)),
+    and never below 1.
+
+    The detector's evidence is divided by it, so its nats mean what they were calibrated
+    to: one output's log error is 2.3x as spread (a single sample's excess above
+    ``delta`` is then ordinary noise), and unscaled, one-output stationary streams raised
+    chance quorums (measured in the README, Nested network). More outputs would make the
+    log error less spread only if their errors were independent, which nothing
+    guarantees (the reach task's joint errors are not), so the scale stays 1 there.
+    """
+    if n_outputs < 1:
+        raise ValueError(f"n_outputs must be >= 1, got {n_outputs}")
+    ratio = np.sqrt(polygamma(1, n_outputs / 2) / polygamma(1, CALIBRATED_OUTPUTS / 2))
+    return max(1.0, float(ratio))
 
 
 @register_jitable
@@ -227,6 +252,10 @@ class RunDetectorBank:
        a change by itself: a strong local change (a bump in one region) raises one
        node's statistic by ~3 nats a run, a bent sparse map's by a fraction of that.
 
+    5. *Calibrated units*: the evidence is divided by ``scale`` (``evidence_scale``: 2.3
+       for one output), so delta, threshold, alone and clip mean, for any output count,
+       what they were measured to mean with the reach task's three.
+
     ``NestedTree`` then chops that node, or for a quorum the lowest common ancestor of
     the alarmed nodes (the root when they lie in different first-level boxes: a global
     change regrows the whole tree) back to the first time one of their alarms was raised
@@ -240,6 +269,8 @@ class RunDetectorBank:
             (nats).
         window: samples since its node's last evidence for which an alarm still counts
             towards the quorum.
+        scale: the evidence is divided by it (``evidence_scale(n_outputs)``; 1 = the
+            calibrated three outputs).
         clip: largest excess one run (and one sample, in the reference) contributes, nats.
         memory: samples in a subspace's reference (older ones fade).
         warmup: runs a detector only counts before it may raise an alarm.
@@ -263,6 +294,7 @@ class RunDetectorBank:
         quorum: int = 1,
         alone: float = 12.0,
         window: int = 400,
+        scale: float = 1.0,
         n_subspaces: int = 1,
     ):
         self.parameters = np.array(
@@ -278,6 +310,7 @@ class RunDetectorBank:
                 quorum,
                 alone,
                 window,
+                scale,
             ],
             dtype=float,
         )

@@ -27,7 +27,7 @@ import pickle
 import numpy as np
 
 from learners.base import check_box, check_vector
-from learners.change_detection import RunDetectorBank
+from learners.change_detection import RunDetectorBank, evidence_scale
 from learners.nested_core import BAD_X, CLIPPED, CompiledLinearNodes, CompiledTree, supported
 from learners.nested_tree import NestedTree
 from learners.node_models import FeedForwardNodes, LinearNodes
@@ -73,7 +73,9 @@ class NestedNetwork:
             detectors are alarmed at once (each with evidence in the last
             ``detector_window`` samples), and their lowest common ancestor is chopped
             (the root for a global change), or when one detector's statistic passes
-            ``detector_alone``. delta, threshold, alone and clip in nats; memory (of the
+            ``detector_alone``. delta, threshold, alone and clip in nats of evidence (at
+            three outputs; with fewer, the evidence is divided by
+            ``learners.change_detection.evidence_scale``, 2.3 for one); memory (of the
             references) in samples; warmup in runs; gap (largest spacing within a run)
             and run (most samples in a run) in samples; trained: samples a subspace
             must have seen before its errors count (fewer: the map extrapolates there).
@@ -202,6 +204,7 @@ class NestedNetwork:
                 gap=self.detector_gap,
                 run_length=self.detector_run,
                 trained=self.detector_trained,
+                scale=evidence_scale(n_outputs),
                 n_subspaces=1 << n_inputs,
             )
         min_samples = self.min_samples_split

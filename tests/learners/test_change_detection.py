@@ -17,6 +17,7 @@ from learners.change_detection import (
     PageHinkley,
     PageHinkleyBank,
     RunDetectorBank,
+    evidence_scale,
 )
 from tests.conftest import examples
 
@@ -170,10 +171,11 @@ class ReferenceRunDetectors:
         quorum,
         alone,
         window,
+        scale,
     ):
         self.delta, self.threshold, self.clip, self.memory = delta, threshold, clip, memory
         self.warmup, self.gap, self.run_length, self.trained = warmup, gap, run_length, trained
-        self.quorum, self.alone, self.window = quorum, alone, window
+        self.quorum, self.alone, self.window, self.scale = quorum, alone, window, scale
         self.nodes: dict[int, ReferenceRunNode] = {}
 
     def _log_error(self, error, reference):
@@ -219,7 +221,8 @@ class ReferenceRunDetectors:
             reference = node.references[index]
             excess = self._log_error(errors[position], reference) - reference
             if position <= local:  # confirmed by the local map; deeper nodes give none
-                if self._evidence(node, min(excess, local_excess), time):
+                # in units of the calibrated noise (references stay in nats)
+                if self._evidence(node, min(excess, local_excess) / self.scale, time):
                     alarmed = True
                     if alone < 0 and node.m - node.minimum > self.alone:
                         alone = position
@@ -258,6 +261,7 @@ run_options = st.fixed_dictionaries(
         "quorum": st.integers(1, 3),
         "alone": st.sampled_from([1.0, 5.0, 1e9]),
         "window": st.sampled_from([0, 3, 10**9]),
+        "scale": st.sampled_from([1.0, 2.3]),
     }
 )
 
@@ -304,11 +308,33 @@ def test_run_detector_bank_equals_the_docstring_reference(parameters, errors, de
 
 def test_run_detector_bank_defaults_and_size():
     bank = RunDetectorBank(n_subspaces=4)
-    # gap, run_length, delta, threshold, clip, memory, warmup, trained, quorum, alone, window
-    documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3, 1, 12.0, 400]
+    # gap, run_length, delta, threshold, clip, memory, warmup, trained, quorum, alone, window,
+    # scale
+    documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3, 1, 12.0, 400, 1.0]
     assert bank.parameters.tolist() == documented
     bank.reset(10, 3)
     assert bank.state.shape[1] == 9 and bank.reference.shape[1] == bank.seen.shape[1] == 4
     assert len(bank.state) >= 11 and bank.onset(10) == 3
     assert bank.nbytes(3) == 3 * 8 * (9 + 2 * 4)
     assert RunDetectorBank().nbytes(1) == 8 * (9 + 2)  # one subspace unless told
+
+
+@pytest.mark.parametrize("n_outputs", [1, 2, 3, 5, 8])
+def test_evidence_scale_is_the_spread_of_the_log_error_relative_to_three_outputs(n_outputs):
+    """sd(log of a sum of k squared unit Gaussians) by simulation, against the trigamma
+    formula, relative to k = 3 (the calibration); never below 1 (more outputs are not
+    assumed independent)."""
+    rng = np.random.default_rng(n_outputs)
+
+    def spread(k):
+        return np.log((rng.normal(size=(400_000, k)) ** 2).sum(axis=1)).std()
+
+    ratio = spread(n_outputs) / spread(3)
+    assert evidence_scale(n_outputs) == pytest.approx(max(1.0, ratio), rel=0.01)
+    assert (ratio < 0.8) == (n_outputs > 3)  # so the floor matters there
+    assert evidence_scale(3) == 1.0
+
+
+def test_evidence_scale_rejects_no_outputs():
+    with pytest.raises(ValueError, match="n_outputs must be >= 1, got 0"):
+        evidence_scale(0)

@@ -276,6 +276,42 @@ def test_nested_stationary_correlated_streams_do_not_chop(kind):
     assert net.stats()["n_splits"] > 100  # it grew: the stream is not trivial
 
 
+def one_output(x: np.ndarray) -> np.ndarray:
+    """A smooth one-output function (its error is one squared residual, not three)."""
+    return (np.sin(2 * x[:, 0]) * x[:, 1] + 0.5 * x[:, 2] ** 2 + 0.2 * x[:, 3])[:, None]
+
+
+@pytest.mark.parametrize("seed", [2, 7, 12, 16])
+def test_nested_one_output_stationary_stream_does_not_chop(seed):
+    """The detector's nats are calibrated at three outputs; one output's log squared error
+    is 2.3x as spread (``evidence_scale``). Unscaled, each of these i.i.d. streams (noise
+    0.1, 50k samples) chopped the root by chance between samples 3,801 and 5,503: 4 of 20
+    seeds, against 0 of 20 with three outputs."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(LOW, HIGH, (50_000, 5))
+    y = one_output(x) + 0.1 * rng.normal(size=(len(x), 1))
+    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=1)
+    for xi, yi in zip(x[:6000], y[:6000], strict=True):
+        net.learn_one(xi, yi)
+    assert net.events == []
+    assert net.stats()["n_splits"] > 10  # the detector had nodes to watch
+
+
+def test_nested_one_output_change_is_still_found():
+    """The scaled detector still finds a real one-output change: a shift of 5 noise
+    standard deviations after 10k samples chops the root within 1,000 samples (418-535
+    over 6 seeds; 80-103 unscaled, the price of the calibrated false-alarm rate)."""
+    rng = np.random.default_rng(0)
+    x = rng.uniform(LOW, HIGH, (11_000, 5))
+    y = one_output(x) + 0.1 * rng.normal(size=(len(x), 1))
+    y[10_000:] += 0.5
+    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=1)
+    for xi, yi in zip(x, y, strict=True):
+        net.learn_one(xi, yi)
+    assert [event["depth"] for event in net.events] == [0]
+    assert 10_000 < net.events[0]["sample"] <= 11_000
+
+
 BUMP_CENTRE = np.full(5, 0.5)
 
 
