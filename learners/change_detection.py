@@ -155,7 +155,8 @@ def evidence_scale(n_outputs: int) -> float:
     ``delta`` is then ordinary noise), and unscaled, one-output stationary streams raised
     chance quorums (measured in the README, Nested network). More outputs would make the
     log error less spread only if their errors were independent, which nothing
-    guarantees (the reach task's joint errors are not), so the scale stays 1 there.
+    guarantees (joint rotations that move one hand may well err together), so the scale
+    stays 1 there.
     """
     if n_outputs < 1:
         raise ValueError(f"n_outputs must be >= 1, got {n_outputs}")
