@@ -297,6 +297,20 @@ def test_nested_one_output_stationary_stream_does_not_chop(seed):
     assert net.stats()["n_splits"] > 10  # the detector had nodes to watch
 
 
+def test_nested_one_output_two_input_stream_does_not_chop():
+    """Two inputs, one output: unscaled, all 20 such streams (noise 0.1, 50k samples)
+    chopped, 107 root chops in all, this one first at sample 9,213."""
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-1, 1, (50_000, 2))
+    y = (np.sin(2 * x[:, 0]) * x[:, 1] + 0.5 * x[:, 1] ** 2)[:, None]
+    y = y + 0.1 * rng.normal(size=(len(x), 1))
+    net = NestedNetwork(low=-np.ones(2), high=np.ones(2), n_outputs=1)
+    for xi, yi in zip(x[:12_000], y[:12_000], strict=True):
+        net.learn_one(xi, yi)
+    assert net.events == []
+    assert net.stats()["max_depth_reached"] >= 4  # deep nodes, visited often: long runs
+
+
 def test_nested_one_output_change_is_still_found():
     """The scaled detector still finds a real one-output change: a shift of 5 noise
     standard deviations after 10k samples chops the root within 1,000 samples (418-535
