@@ -58,8 +58,14 @@ const __log = console.error;
 console.error = (...args) => { window.__errors.push(args.join(' ')); __log(...args); };
 window.addEventListener('load', () => setTimeout(async () => {
   const images = Array.from(document.images);
-  const decoded = await Promise.all(images.map(
-    i => i.decode().then(() => i.naturalWidth > 0, () => false)));
+  // Each image's current source is decoded in a detached copy: a page may change an
+  // image's src while it decodes (the replay's autoplaying wrist view does, every 0.4 s),
+  // which rejects decode() on the live element though every source is sound.
+  const decoded = await Promise.all(images.map(i => {
+    const copy = new Image();
+    copy.src = i.currentSrc || i.src;
+    return copy.decode().then(() => copy.naturalWidth > 0, () => false);
+  }));
   const svgs = Array.from(document.querySelectorAll('svg'))
     .filter(s => !s.parentElement.closest('svg'));
   const anchors = Array.from(document.querySelectorAll('a[href]')).map(a => a.getAttribute('href'));
@@ -157,13 +163,14 @@ def test_probe_catches_broken_images_anchors_and_external_fetches(tmp_path):
         "<!DOCTYPE html><html><head><title>bad</title></head><body>"
         '<img alt="not an image" src="data:image/png;base64,AAAA">'
         '<img alt="remote" src="http://example.invalid/x.png">'
+        '<img alt="no source">'
         '<a href="#nowhere">x</a><a href="missing.html">y</a><a href="https://example.org/">z</a>'
         '<svg width="0" height="0"></svg>'
         "<script>undefined_function()</script></body></html>"
     )
     result = probe(page, tmp_path, budget_ms=5000)
-    assert result["images"] == 2
-    assert sorted(result["broken"]) == ["not an image", "remote"]
+    assert result["images"] == 3
+    assert sorted(result["broken"]) == ["no source", "not an image", "remote"]
     assert result["unresolved"] == ["#nowhere"]
     assert result["missing_files"] == ["missing.html"]
     assert result["external"] == ["https://example.org/"]
@@ -188,6 +195,43 @@ def test_probe_passes_a_sound_page(tmp_path):
     result = probe(page, tmp_path, budget_ms=5000)
     assert_page_is_sound(result, min_images=1)
     assert result["svgs"] == 1 and result["anchors"] == 2
+
+
+# Three 640 x 480 noise images drawn on canvases (deterministic xorshift noise, which PNG
+# cannot compress away, so each decode takes long enough to be interrupted); the image's
+# source is swapped every 5 ms.
+SWAPPING_IMAGE = """<img id="swapping" alt="swapping"><script>
+const sources = [1, 2, 3].map(seed => {
+  const canvas = document.createElement('canvas');
+  canvas.width = 640; canvas.height = 480;
+  const context = canvas.getContext('2d');
+  const pixels = context.createImageData(640, 480);
+  let x = seed;
+  for (let k = 0; k < pixels.data.length; k++) {
+    x ^= x << 13; x ^= x >>> 17; x ^= x << 5;
+    pixels.data[k] = k % 4 === 3 ? 255 : x & 255;
+  }
+  context.putImageData(pixels, 0, 0);
+  return canvas.toDataURL();
+});
+const image = document.getElementById('swapping');
+let shown = 0;
+image.src = sources[0];
+setInterval(() => { image.src = sources[++shown % 3]; }, 5);
+</script>"""
+
+
+def test_probe_passes_an_image_whose_sound_source_changes_while_it_decodes(tmp_path):
+    """The replay's wrist view swaps its source as the animation plays. decode() on the
+    live element rejects when a swap lands mid-decode (a CI failure); on a copy it does
+    not. With the live element's decode() this page reads as broken every time."""
+    page = tmp_path / "swapping.html"
+    page.write_text(
+        "<!DOCTYPE html><html><head><title>swapping</title></head>"
+        f"<body>{SWAPPING_IMAGE}</body></html>"
+    )
+    result = probe(page, tmp_path, budget_ms=3000)
+    assert_page_is_sound(result, min_images=1)
 
 
 # ---------------------------------------------------------------------- the pages
