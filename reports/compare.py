@@ -30,6 +30,7 @@ from reports.render import Block, BulletList, FigureBlock, Heading, Paragraph, T
 from reports.statistics import (
     PairedComparison,
     Summary,
+    extended_differences,
     median_interval_order,
     paired_comparison,
     summarize,
@@ -144,13 +145,7 @@ def learner_changes(pairs: list[tuple[CellResult, CellResult]]) -> list[str]:
 def paired_differences_of(a, b, ca=None, cb=None) -> np.ndarray:
     """Per-pair b - a, censored values counted as +inf: +inf when only b is censored,
     -inf when only a is, 0 when both are (a tie, as in the paired test)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    ca = np.zeros(a.shape, bool) if ca is None else np.asarray(ca, bool)
-    cb = np.zeros(b.shape, bool) if cb is None else np.asarray(cb, bool)
-    differences = b - a
-    differences = np.where(cb & ~ca, math.inf, differences)
-    differences = np.where(ca & ~cb, -math.inf, differences)
-    return np.where(ca & cb, 0.0, differences)
+    return extended_differences(b, a, cb, ca)
 
 
 def difference_interval(a, b, ca=None, cb=None) -> tuple[float, float, float]:

@@ -76,7 +76,8 @@ class PairedComparison:
 
     Attributes:
         n_pairs: seeds where both have a value.
-        median_difference: median of a - b over the pairs (inf/-inf if censoring decides it).
+        median_difference: median of a - b over the pairs (inf/-inf if censoring decides it,
+            NaN when censoring on both sides leaves it undefined: ``extended_median``).
         statistic: the Wilcoxon statistic; NaN when the test is undefined.
         p_value: two-sided p; NaN when undefined (fewer than 2 pairs or all ties).
         min_p: the smallest two-sided p attainable with this many non-zero differences,
@@ -172,12 +173,31 @@ def summarize(values, censored=None, *, confidence: float = CONFIDENCE) -> Summa
     )
 
 
+def extended_differences(a, b, censored_a=None, censored_b=None) -> np.ndarray:
+    """Per-pair a - b with censored values counted as +inf: +inf when only a is censored,
+    -inf when only b is, 0 when both are (a tie)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ca = np.zeros(a.shape, bool) if censored_a is None else np.asarray(censored_a, bool)
+    cb = np.zeros(b.shape, bool) if censored_b is None else np.asarray(censored_b, bool)
+    differences = np.where(ca & ~cb, math.inf, a - b)
+    differences = np.where(cb & ~ca, -math.inf, differences)
+    return np.where(ca & cb, 0.0, differences)
+
+
+def extended_median(values: np.ndarray) -> float:
+    """The median of extended reals: infinite when censoring decides it, NaN when the two
+    middle values are -inf and +inf (censoring on both sides leaves it undefined)."""
+    with np.errstate(invalid="ignore"):  # inf - inf in the mean of the middle pair
+        return float(np.median(values))
+
+
 def paired_comparison(a, b, censored_a=None, censored_b=None) -> PairedComparison:
     """Wilcoxon signed-rank test of a - b over seeds where both are defined.
 
     ``a`` and ``b`` are aligned by seed (same index = same seed). Censored values count as
-    larger than every observed value (a shared finite stand-in, so two censored seeds tie
-    and drop out, as zero differences do).
+    larger than every observed value: in the test as a shared finite stand-in, so two
+    censored seeds tie and drop out, as zero differences do; in the median difference as
+    +inf (``extended_differences``).
     """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -193,12 +213,7 @@ def paired_comparison(a, b, censored_a=None, censored_b=None) -> PairedCompariso
     a_s, b_s = np.where(ca, sentinel, a), np.where(cb, sentinel, b)
     differences = a_s - b_s
     min_p = smallest_wilcoxon_p(int(np.count_nonzero(differences)))
-    median_difference = float(np.median(differences))
-    if ca.any() or cb.any():
-        finite_diffs = (a - b)[~ca & ~cb]
-        scale = float(np.max(np.abs(finite_diffs))) if finite_diffs.size else 0.0
-        if abs(median_difference) > scale:
-            median_difference = math.copysign(math.inf, median_difference)
+    median_difference = extended_median(extended_differences(a, b, ca, cb))
     if n_pairs < 2 or np.all(differences == 0):
         return PairedComparison(n_pairs, median_difference, math.nan, math.nan, min_p)
     with warnings.catch_warnings():

@@ -159,3 +159,105 @@ def test_smallest_attainable_p_is_reached_by_a_consistent_difference(n):
 def test_zero_differences_do_not_count_towards_the_smallest_p():
     result = paired_comparison([1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [1.0, 2.0, 2.0, 3.0, 4.0, 5.0])
     assert result.min_p == smallest_wilcoxon_p(4)
+    # Zero differences drop out of the test itself too (not split between the signs).
+    b = np.arange(8.0)
+    differences = np.array([0, 0, 1, 2, 3, -4, 5, 6], dtype=float)
+    assert paired_comparison(b + differences, b).p_value == pytest.approx(
+        _exact_wilcoxon(differences[2:])[1]
+    )
+
+
+# ------------------------------------------- the paired test against slow references
+def _reference_median_difference(a, b, ca, cb) -> float:
+    """From the docstrings: a censored value is +inf, two censored values tie (0); the
+    median of an even count is the middle pair's mean, undefined for -inf and +inf."""
+    differences = []
+    for x, y, cx, cy in zip(a, b, ca, cb, strict=True):
+        if math.isnan(x) or math.isnan(y):
+            continue
+        differences.append(0.0 if cx and cy else math.inf if cx else -math.inf if cy else x - y)
+    differences.sort()
+    n = len(differences)
+    if n == 0:
+        return math.nan
+    low, high = differences[(n - 1) // 2], differences[n // 2]
+    if low == -math.inf and high == math.inf:
+        return math.nan
+    return low if low == high else (low + high) / 2
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.one_of(st.just(math.nan), st.integers(0, 20).map(float)),
+            st.integers(0, 20).map(float),
+            st.booleans(),
+            st.booleans(),
+        ),
+        min_size=1,
+        max_size=9,
+    )
+)
+def test_median_difference_is_the_median_with_censored_values_infinite(pairs):
+    a, b, ca, cb = (list(column) for column in zip(*pairs, strict=True))
+    result = paired_comparison(a, b, ca, cb)
+    expected = _reference_median_difference(a, b, ca, cb)
+    assert result.median_difference == pytest.approx(expected, nan_ok=True)
+
+
+def test_opposite_censoring_at_the_median_leaves_the_difference_undefined():
+    # a never recovered on seed 0, b never on seed 1: neither is ahead, by infinity or
+    # by anything (the finite stand-in once made this -inf, "a far faster").
+    result = paired_comparison([300.0, 1.0], [2.0, 300.0], [True, False], [False, True])
+    assert math.isnan(result.median_difference)
+    # Censoring on one side alone decides the sign, whichever argument carries it.
+    assert (
+        paired_comparison(
+            [1.0, 2.0, 3.0], [0.0, 0.0, 9.0], None, [False, True, True]
+        ).median_difference
+        == -math.inf
+    )
+    assert (
+        paired_comparison([1.0, 2.0, 3.0], [0.0, 0.0, 9.0], [False, True, True]).median_difference
+        == math.inf
+    )
+
+
+def _exact_wilcoxon(differences) -> tuple[float, float]:
+    """(min(T+, T-), two-sided p) by enumerating all 2^n sign patterns of the ranks
+    (distinct non-zero magnitudes: ranks 1..n)."""
+    ranks = np.argsort(np.argsort(np.abs(differences))) + 1
+    t_plus = float(ranks[np.asarray(differences) > 0].sum())
+    totals = [sum(r for r, s in zip(ranks, signs, strict=True) if s) for signs in
+              itertools.product((False, True), repeat=len(ranks))]  # fmt: skip
+    lower = np.mean([t <= t_plus for t in totals])
+    upper = np.mean([t >= t_plus for t in totals])
+    return min(t_plus, ranks.sum() - t_plus), min(1.0, 2 * min(lower, upper))
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.lists(st.integers(-40, 40).filter(bool), min_size=2, max_size=10, unique_by=abs),
+    st.lists(st.integers(0, 100), min_size=10, max_size=10),
+)
+def test_paired_test_equals_an_exact_enumeration_of_the_differences(differences, levels):
+    # b carries arbitrary levels, so a test of a alone (not of a - b) would differ.
+    b = np.array(levels[: len(differences)], dtype=float)
+    a = b + np.array(differences, dtype=float)
+    result = paired_comparison(a, b)
+    statistic, p = _exact_wilcoxon(differences)
+    assert (result.n_pairs, result.statistic) == (len(differences), statistic)
+    assert result.p_value == pytest.approx(p)
+    assert result.min_p == smallest_wilcoxon_p(len(differences))
+
+
+def test_no_pairs_and_one_pair_give_no_test():
+    nothing = paired_comparison([math.nan, 1.0], [2.0, math.nan])
+    assert (nothing.n_pairs, nothing.min_p) == (0, 1.0)
+    assert all(
+        math.isnan(v) for v in (nothing.median_difference, nothing.statistic, nothing.p_value)
+    )
+    one = paired_comparison([1.0], [3.0])
+    assert (one.n_pairs, one.median_difference, one.min_p) == (1, -2.0, 1.0)
+    assert math.isnan(one.statistic) and math.isnan(one.p_value)
