@@ -35,6 +35,13 @@ def test_censored_values_count_as_not_reached():
     assert math.isinf(few.q3)
     most = summarize([1.0, 50.0, 60.0], [False, True, True])
     assert math.isinf(most.median)
+    # A quantile that lands exactly on the largest observed value is that value.
+    edge = summarize([1.0, 2.0, 3.0], [False, False, True])
+    assert (edge.q1, edge.median, edge.q3) == (1.5, 2.0, math.inf)
+    assert quantile(np.array([1.0, math.inf]), 0.0) == 1.0
+    # Every seed censored: not reached, however the finite stand-in is chosen.
+    none = summarize([5.0, 7.0], [True, True])
+    assert (none.n, none.n_censored, none.median, none.q1) == (2, 2, math.inf, math.inf)
 
 
 def test_nan_values_are_dropped():
@@ -45,8 +52,27 @@ def test_nan_values_are_dropped():
 
 def test_single_seed_has_no_interval_and_empty_has_nothing():
     one = summarize([4.0])
-    assert one.median == 4.0 and math.isnan(one.ci_low)
-    assert summarize([]).n == 0
+    assert (one.n, one.n_censored, one.median, one.q1, one.q3) == (1, 0, 4.0, 4.0, 4.0)
+    assert math.isnan(one.ci_low) and math.isnan(one.ci_high) and math.isnan(one.coverage)
+    lost = summarize([4.0], [True])
+    assert (lost.n, lost.n_censored, lost.median) == (1, 1, math.inf)
+    assert median_interval_order(1)[0] == 1 and math.isnan(median_interval_order(1)[1])
+    for empty in (summarize([]), summarize([math.nan], [True])):
+        assert (empty.n, empty.n_censored) == (0, 0)
+        fields = (empty.median, empty.q1, empty.q3, empty.ci_low, empty.ci_high, empty.coverage)
+        assert all(math.isnan(v) for v in fields)
+
+
+def test_the_confidence_argument_sets_the_interval():
+    values = np.arange(15.0)
+    k, coverage = median_interval_order(15, 0.5)
+    narrow = summarize(values, confidence=0.5)
+    assert (narrow.ci_low, narrow.ci_high, narrow.coverage) == (k - 1, 15 - k, coverage)
+    assert narrow.ci_high - narrow.ci_low < summarize(values).ci_high - summarize(values).ci_low
+
+
+def test_smallest_attainable_p_without_differences_is_one():
+    assert [smallest_wilcoxon_p(n) for n in range(4)] == [1.0, 1.0, 0.5, 0.25]
 
 
 def test_interval_is_deterministic():
