@@ -148,6 +148,25 @@ def test_interval_order_is_the_tightest_that_reaches_the_confidence(n):
     assert summarize(np.arange(float(n))).below_confidence == (coverage < CONFIDENCE)
 
 
+def _binomial_coverage(n: int, k: int) -> float:
+    """The same probability from exact binomial counts (integers: no rounding)."""
+    return 1 - 2 * sum(math.comb(n, i) for i in range(k)) / 2**n
+
+
+@pytest.mark.parametrize("n", [20, 41, 60, 101])
+def test_interval_order_for_many_seeds(n):
+    # Large n puts the order far from both ends (about n/2 - sqrt(n)), where a wrong bound
+    # on the search shows.
+    k, coverage = median_interval_order(n)
+    assert coverage == pytest.approx(_binomial_coverage(n, k)) and coverage >= CONFIDENCE
+    assert _binomial_coverage(n, k + 1) < CONFIDENCE
+
+
+def test_a_coverage_equal_to_the_confidence_reaches_it():
+    # 1 - 2 P(Binomial(5, 1/2) <= 1) = 1 - 12/32 = 0.625 exactly.
+    assert median_interval_order(5, 0.625) == (2, 0.625)
+
+
 @pytest.mark.parametrize("n", [2, 3, 5, 6, 9, 15])
 def test_measured_coverage_matches_the_stated_coverage(n):
     """Simulated coverage of the true median by the summary's interval over 20000 draws of
