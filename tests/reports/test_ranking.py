@@ -12,12 +12,15 @@ from hypothesis import strategies as st
 from reports import load_results, tables
 from reports.ranking import (
     Case,
+    cases_of,
     cliques,
     draw_critical_difference,
     nemenyi_critical_difference,
     rank_learners,
     rank_scores,
+    score_matrix,
 )
+from reports.tables import Observation
 from tests.reports.synthetic_results import write_results
 
 #: Demsar (2006), Table 5(a): q_0.05 of the two-tailed Nemenyi test for k = 2 .. 10.
@@ -63,6 +66,99 @@ def test_cliques_join_learners_closer_than_cd():
     assert cliques(np.array([1.0, 2.0, 3.0]), cd=2.5) == [(0, 2)]
     assert cliques(np.array([1.0, 2.0, 3.0]), cd=0.5) == []
     assert cliques(np.array([1.0, 1.8, 2.6]), cd=1.0) == [(0, 1), (1, 2)]
+
+
+def test_a_mean_rank_difference_of_exactly_cd_is_significant():
+    # "Joins learners whose mean ranks differ by less than CD": equal to CD is apart.
+    assert cliques(np.array([1.0, 2.0, 3.0]), cd=1.0) == []
+    assert cliques(np.array([1.0, 2.0, 2.5]), cd=1.0) == [(1, 2)]
+
+
+def test_a_ranking_carries_its_learners_cases_scores_and_critical_difference():
+    scores = np.array([[1.0, 2.0, 3.0], [2.0, 1.0, 3.0], [1.0, 3.0, 2.0], [1.0, 2.0, 3.0]])
+    cases = [Case(f"s{i}", "", "mean_e3") for i in range(4)]
+    ranking = rank_scores(scores, ["a", "b", "c"], cases, alpha=0.1, excluded=("d",))
+    assert (ranking.learners, ranking.cases, ranking.excluded) == (
+        ("a", "b", "c"),
+        tuple(cases),
+        ("d",),
+    )
+    np.testing.assert_array_equal(ranking.scores, scores)
+    np.testing.assert_array_equal(ranking.mean_ranks, [1.25, 2.0, 2.75])
+    assert ranking.alpha == 0.1
+    assert ranking.critical_difference == nemenyi_critical_difference(3, 4, 0.1)
+    assert ranking.critical_difference < nemenyi_critical_difference(3, 4, 0.05)
+
+
+class _Suite:
+    """The two things the ranking reads of a run: its scenarios and learners, in order."""
+
+    def __init__(self, scenarios, learners):
+        self._scenarios, self._learners = scenarios, learners
+
+    def scenarios(self):
+        return list(self._scenarios)
+
+    def learners(self):
+        return list(self._learners)
+
+
+def _observations(table):
+    """{(scenario, drift, metric): {learner: [value per seed]}} as observations."""
+    return [
+        Observation(scenario, learner, seed, drift, metric, value)
+        for (scenario, drift, metric), by_learner in table.items()
+        for learner, values in by_learner.items()
+        for seed, value in enumerate(values)
+    ]
+
+
+def test_cases_are_each_drift_of_a_scenario_or_the_scenario_itself():
+    observations = _observations(
+        {
+            ("walk", "", "mean_e3"): {"a": [1.0]},
+            ("walk", "drift", "tracking_excess"): {"a": [1.0]},
+            ("walk", "drift", "final_e3"): {"a": [1.0]},  # not a drift score
+            ("steps", "second", "recovery_regret"): {"a": [1.0], "b": [2.0]},
+            ("steps", "first", "recovery_regret"): {"a": [1.0]},
+            ("still", "", "mean_e3"): {"a": [1.0]},
+        }
+    )
+    cases = cases_of(_Suite(["still", "steps", "walk"], ["a"]), observations)
+    assert cases == [
+        Case("still", "", "mean_e3"),
+        Case("steps", "second", "recovery_regret"),  # in the observations' order
+        Case("steps", "first", "recovery_regret"),
+        Case("walk", "drift", "tracking_excess"),
+    ]
+
+
+def test_the_score_of_a_case_is_the_median_over_seeds_and_nan_when_absent():
+    observations = _observations(
+        {
+            ("s", "d", "recovery_regret"): {"a": [3.0, 1.0, 2.0], "b": [5.0, 4.0]},
+            ("s", "d", "final_e3"): {"a": [100.0]},  # another metric of the same drift
+            ("t", "", "mean_e3"): {"b": [7.0]},
+        }
+    )
+    cases = [Case("s", "d", "recovery_regret"), Case("t", "", "mean_e3")]
+    scores = score_matrix(observations, cases, ["a", "b"])
+    np.testing.assert_array_equal(scores, [[2.0, 4.5], [math.nan, 7.0]])
+
+
+def test_only_learners_scored_in_every_case_are_ranked_and_references_never():
+    table = {
+        (scenario, "", "mean_e3"): {"a": [1.0], "b": [2.0], "c": [3.0], "oracle": [0.0]}
+        for scenario in ("s1", "s2", "s3")
+    }
+    table[("s1", "", "mean_e3")]["d"] = [0.5]  # no score in s2 and s3
+    suite = _Suite(["s1", "s2", "s3"], ["oracle", "a", "b", "d", "c"])
+    ranking = rank_learners(suite, _observations(table))
+    assert (ranking.learners, ranking.excluded) == (("a", "b", "c"), ("d",))
+    np.testing.assert_array_equal(ranking.mean_ranks, [1.0, 2.0, 3.0])
+    assert [case.scenario for case in ranking.cases] == ["s1", "s2", "s3"]
+    del table[("s3", "", "mean_e3")]  # two cases: too few to rank
+    assert rank_learners(_Suite(["s1", "s2"], ["a", "b", "c"]), _observations(table)) is None
 
 
 def test_report_ranks_learners_over_scenario_drift_cases(results_dir, built_report):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -254,7 +255,9 @@ def test_median_difference_is_the_median_with_censored_values_infinite(pairs):
 def test_opposite_censoring_at_the_median_leaves_the_difference_undefined():
     # a never recovered on seed 0, b never on seed 1: neither is ahead, by infinity or
     # by anything (the finite stand-in once made this -inf, "a far faster").
-    result = paired_comparison([300.0, 1.0], [2.0, 300.0], [True, False], [False, True])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # undefined, and said so without a RuntimeWarning
+        result = paired_comparison([300.0, 1.0], [2.0, 300.0], [True, False], [False, True])
     assert math.isnan(result.median_difference)
     # Censoring on one side alone decides the sign, whichever argument carries it.
     assert (
