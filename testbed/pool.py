@@ -188,8 +188,7 @@ class CellPool:
                 self._assign(pending, workers)
                 self._wait(workers)
                 for worker in list(workers):
-                    self._collect(worker, on_outcome)
-                    if not worker.process.is_alive() or self._overran(worker, on_outcome):
+                    if self._collect(worker, on_outcome) or self._overran(worker, on_outcome):
                         worker.kill()
                         workers.remove(worker)
             for worker in workers:
@@ -217,19 +216,25 @@ class CellPool:
             timeout = max(0.0, min(deadlines, default=1.0))  # 1 s: until a cell starts
         multiprocessing.connection.wait(handles, timeout)
 
-    def _collect(self, worker: _Worker, on_outcome) -> None:
-        """Handle every message the worker has sent; a dead worker fails its cell."""
+    def _collect(self, worker: _Worker, on_outcome) -> bool:
+        """Handle every message the worker has sent; a dead worker fails its cell. Returns
+        whether the worker is dead.
+
+        Liveness is read once, before the pipe is drained: a worker dead by then has sent
+        all it ever will, so its cell is either reported or failed here. (Read after the
+        draining, a death in between removed the worker with its cell neither reported nor
+        failed: a CI run lost a killed cell that way.) A worker that dies later is seen on
+        the next pass.
+        """
+        alive = worker.process.is_alive()
         while worker.spec is not None:
             try:
                 if not worker.connection.poll():
                     break
                 message = worker.connection.recv()
             except (EOFError, OSError):  # died, perhaps mid-message
-                worker.process.join()
-                reason, fields = describe_death(worker.process.exitcode)
-                spec, worker.spec = worker.spec, None
-                on_outcome(spec, ("failed", reason, fields))
-                return
+                alive = False
+                break
             if message[0] == "started":
                 worker.started = time.monotonic()
                 continue
@@ -238,11 +243,14 @@ class CellPool:
                 continue
             spec, worker.spec = worker.spec, None
             on_outcome(spec, message)
-        if worker.spec is not None and not worker.process.is_alive():
-            worker.process.join()
+        if alive:
+            return False
+        worker.process.join()
+        if worker.spec is not None:
             reason, fields = describe_death(worker.process.exitcode)
             spec, worker.spec = worker.spec, None
             on_outcome(spec, ("failed", reason, fields))
+        return True
 
     def _overran(self, worker: _Worker, on_outcome) -> bool:
         if worker.spec is None or worker.started is None or self.cell_timeout is None:
