@@ -4,16 +4,16 @@ The three drift types of ``river.datasets.synth.FriedmanDrift`` (10 inputs in [0
 output; only the first five inputs matter): global-local-abrupt ("lea", three local
 changes), global-recurring-abrupt ("gra", a global change and its reversal) and
 global-and-slow-gradual ("gsg", gradual changes over a transition window). For each,
-30,000 samples and ``--seeds`` streams (3; River's HATR alone ranges 1.99-2.27 on lea over
-seeds 42, 1, 2, so one stream decides nothing); every learner predicts each sample before
+30,000 samples and ``--seeds`` streams (3; River's HATR alone ranges 1.99-2.21 on lea over
+seeds 42-44, so one stream decides nothing); every learner predicts each sample before
 learning it (prequential MAE).
-Learners, same run: the nested network with its defaults, the same with
-``forgetting=0.998`` (per node, a memory of about 500 of its own samples), the nested network
-with ``chop=False, forgetting=1.0`` (no adaptation but growth), the nested network with
-``NOISY`` (a strong prior and early splits for noisy outputs: chosen on these streams, so
-not a held-out result; they hurt the noise-free reach task, see the README), and River's
-HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's budget: nested's MAE,
-with its defaults, at most HATR's on all three).
+Learners, same run: the nested network with its defaults (the seed's, kept for the
+noise-free reach task), the same with ``chop=False`` ("static": growth only), the nested
+network with ``learners.nested.NOISY`` (early splits, forgetting, the shrinkage and prior
+chosen online and the chop back to the root; designed on these streams, so not a held-out
+result; each part hurts the reach task, see the README), and River's
+HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's budget: nested's MAE
+at most HATR's on all three).
 
 Usage: python benchmarks/bench_friedman.py [--quick] [--seed N] [--seeds K]
 """
@@ -25,15 +25,12 @@ import time
 
 import numpy as np
 
-from learners.nested import NestedNetwork
+from learners.nested import NOISY, NestedNetwork
 
 SAMPLES = 30_000
 # Change points in samples (River's defaults are for 150k-sample streams).
 POSITIONS = {"lea": (10_000, 20_000, 25_000), "gra": (10_000, 20_000), "gsg": (10_000, 20_000)}
 TRANSITION = 5_000
-#: Hyperparameters for noisy outputs: a prior of variance 1 (ridge penalty 1 towards the
-#: parent's map) and splits after 4 samples.
-NOISY = {"prior_variance": 1.0, "min_samples_split": 4}
 
 
 def friedman(drift: str, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -71,12 +68,7 @@ def hatr_mae(x, y, seed: int) -> float:
     return total / len(x)
 
 
-LEARNERS = {
-    "nested": {},
-    "f=0.998": {"forgetting": 0.998},
-    "static": {"chop": False, "forgetting": 1.0},
-    "noisy": NOISY,
-}
+LEARNERS = {"nested": {}, "static": {"chop": False}, "noisy": NOISY}
 
 
 def main() -> None:
@@ -89,7 +81,11 @@ def main() -> None:
     seeds = range(arguments.seed, arguments.seed + arguments.seeds)
     print(f"FriedmanDrift, {count} samples, seeds {seeds.start}-{seeds.stop - 1}: prequential MAE")
     columns = [*LEARNERS, "HATR"]
-    print(f"{'drift':>6} {'seed':>5} " + " ".join(f"{c:>8}" for c in columns) + "   nested <= HATR")
+    print(
+        f"{'drift':>6} {'seed':>5} "
+        + " ".join(f"{c:>8}" for c in columns)
+        + "   <= HATR: nested, noisy"
+    )
     for drift in ("lea", "gra", "gsg"):
         results = []
         for seed in seeds:
@@ -97,7 +93,7 @@ def main() -> None:
             x, y = friedman(drift, count, seed)
             row = [nested_mae(x, y, **kw) for kw in LEARNERS.values()] + [hatr_mae(x, y, seed)]
             results.append(row)
-            verdict = "yes" if row[0] <= row[-1] else "NO"
+            verdict = ", ".join("yes" if row[k] <= row[-1] else "NO" for k in (0, 2))
             seconds = time.process_time() - start
             print(
                 f"{drift:>6} {seed:>5} "
@@ -105,11 +101,11 @@ def main() -> None:
                 + f"   {verdict}  ({seconds:.0f} s)"
             )
         mean = np.mean(results, axis=0)
-        wins = sum(row[0] <= row[-1] for row in results)
+        wins = [sum(row[k] <= row[-1] for row in results) for k in (0, 2)]
         print(
             f"{drift:>6} {'mean':>5} "
             + " ".join(f"{v:8.3f}" for v in mean)
-            + f"   {wins} of {len(results)} seeds"
+            + f"   {wins[0]}, {wins[1]} of {len(results)} seeds"
         )
 
 

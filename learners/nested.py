@@ -32,9 +32,20 @@ from learners.nested_core import BAD_X, CLIPPED, CompiledLinearNodes, CompiledTr
 from learners.nested_tree import NestedTree
 from learners.node_models import FeedForwardNodes, LinearNodes
 from learners.registry import register
+from learners.shrinkage import CANDIDATES, PRIOR_BOUNDS, PathShrinkage
 
 NODE_MODELS = ("linear", "ff")
 CORES = ("compiled", "numpy")
+#: Hyperparameters for noisy outputs and drift (e.g. River's FriedmanDrift): early splits,
+#: forgetting, and the shrinkage and prior chosen online, with the chop back to the root
+#: (``learners.shrinkage``). Each of them hurts the noise-free reach task, where the
+#: defaults stay the seed's (README, FriedmanDrift).
+NOISY = {
+    "min_samples_split": 4,
+    "forgetting": 0.998,
+    "shrinkage": "auto",
+    "prior_variance": "auto",
+}
 
 
 class NestedNetwork:
@@ -53,7 +64,19 @@ class NestedNetwork:
             seen so far (used when ``split_threshold`` is None).
         min_samples_split: stored samples a subspace needs to split; None = 2 (n + 1).
         prior_variance: linear nodes' prior parameter variance (ridge towards the parent's
-            map with penalty 1 / prior_variance, in local coordinates).
+            map with penalty 1 / prior_variance, in local coordinates), or "auto": set for
+            each new node from the chosen shrinkage, 1 / lambda within
+            ``learners.shrinkage.PRIOR_BOUNDS`` (needs ``shrinkage="auto"``).
+        shrinkage: how far the prediction trusts each node's refinement of its parent's
+            map (``learners.shrinkage``; linear nodes): 0 = the deepest node's map (the
+            seed), a number lambda > 0 fixes it, "auto" chooses it online among
+            ``learners.shrinkage.CANDIDATES`` by prequential squared error and, with
+            ``chop``, also chops the tree back to its root when the root alone predicts as
+            well as the tree (a global change). The default is 0 by measurement: on the
+            noise-free reach task every other choice raised e3 before the drift (``quick``,
+            fast camera: 0.33 mm with 0.03, 0.40 with 0.3, 0.44 with "auto", against 0.325),
+            while on noisy streams "auto" lowers the error (``NOISY``; README, FriedmanDrift).
+        shrinkage_memory: samples over which the candidates' squared errors are faded.
         forgetting: RLS forgetting factor in (0, 1], applied per sample routed through a
             node, so a node forgets in units of its *own* samples (0.998: a memory of
             about 500 of them). The default 1 (no forgetting) is measured: 0.998 tracks
@@ -101,7 +124,9 @@ class NestedNetwork:
         split_threshold: float | None = None,
         split_threshold_relative: float = 1e-3,
         min_samples_split: int | None = None,
-        prior_variance: float = 100.0,
+        prior_variance: float | str = 100.0,
+        shrinkage: float | str = 0.0,
+        shrinkage_memory: int = 1000,
         forgetting: float = 1.0,
         max_samples: int = 100_000,
         chop: bool = True,
@@ -129,6 +154,8 @@ class NestedNetwork:
         self.split_threshold_relative = split_threshold_relative
         self.min_samples_split = min_samples_split
         self.prior_variance = prior_variance
+        self.shrinkage = shrinkage
+        self.shrinkage_memory = shrinkage_memory
         self.forgetting = forgetting
         self.max_samples = max_samples
         self.chop_down = chop
@@ -173,9 +200,15 @@ class NestedNetwork:
         if self.core not in CORES:
             raise ValueError(f"core must be one of {CORES}, got {self.core!r}")
         compiled = self.core == "compiled" and kind == "linear" and supported(n_inputs, depth)
+        shrinkage = self._shrinkage(kind)
+        chosen = shrinkage is not None and shrinkage.n_candidates > 1  # "auto"
+        auto_prior = self._auto_prior(chosen)
         if kind == "linear":
             model = (CompiledLinearNodes if compiled else LinearNodes)(
-                n_inputs, n_outputs, prior_variance=self.prior_variance, forgetting=self.forgetting
+                n_inputs,
+                n_outputs,
+                prior_variance=PRIOR_BOUNDS[1] if auto_prior else self.prior_variance,
+                forgetting=self.forgetting,
             )
             max_train = self.max_samples
         elif kind == "ff":
@@ -220,7 +253,41 @@ class NestedNetwork:
             min_samples_split=2 * (n_inputs + 1) if min_samples is None else min_samples,
             max_samples=self.max_samples,
             max_train=max_train,
+            shrinkage=shrinkage,
+            auto_prior=auto_prior,
+            root_chop=self.chop_down and chosen,
         )
+
+    def _auto_prior(self, chosen_shrinkage: bool) -> bool:
+        """Whether ``prior_variance`` is "auto" (which needs ``shrinkage="auto"``)."""
+        value = self.prior_variance
+        if isinstance(value, str):
+            if value != "auto":
+                raise ValueError(f'prior_variance must be "auto" or a number > 0, got {value!r}')
+            if not chosen_shrinkage:
+                raise ValueError('prior_variance="auto" needs shrinkage="auto" (it is 1 / lambda)')
+            return True
+        if not float(value) > 0:
+            raise ValueError(f'prior_variance must be "auto" or a number > 0, got {value!r}')
+        return False
+
+    def _shrinkage(self, kind: str) -> PathShrinkage | None:
+        """The ``shrinkage`` hyperparameter as a ``PathShrinkage`` (None: the seed's
+        deepest-node prediction)."""
+        value = self.shrinkage
+        if isinstance(value, str):
+            if value != "auto":
+                raise ValueError(f'shrinkage must be "auto" or a number >= 0, got {value!r}')
+            candidates = CANDIDATES
+        else:
+            if not float(value) >= 0:
+                raise ValueError(f'shrinkage must be "auto" or a number >= 0, got {value!r}')
+            if float(value) == 0:
+                return None
+            candidates = (float(value),)
+        if kind != "linear":  # feed-forward nodes have no RLS variance to shrink by
+            raise ValueError(f"shrinkage {value!r} needs linear nodes (node_model='linear')")
+        return PathShrinkage(candidates, self.shrinkage_memory)
 
     def _clipped(self, x) -> tuple[np.ndarray, bool]:
         """``x`` validated (``check_vector``'s rules) and clipped into the box."""
@@ -273,7 +340,8 @@ class NestedNetwork:
         self.tree.learn(x, y)
 
     def stats(self) -> dict[str, float]:
-        """Counts and sizes: nodes (total and by depth), bins, samples, memory, events."""
+        """Counts and sizes: nodes (total and by depth), bins, samples, memory, events, and
+        the shrinkage lambda in use."""
         tree = self.tree
         depths = np.bincount(
             [tree.depth[n] for n in tree.live_nodes()], minlength=tree.max_depth + 1
@@ -289,6 +357,8 @@ class NestedNetwork:
             "n_clipped": float(self._n_clipped),
             "n_clipped_predict": float(self._n_clipped_predict),
             "max_depth_reached": float(np.flatnonzero(depths).max()),
+            # The lambda that predicts (learners.shrinkage); 0 = the deepest node's map.
+            "shrinkage": 0.0 if tree.shrinkage is None else tree.shrinkage.chosen(),
         }
         result.update({f"nodes_depth_{d}": float(count) for d, count in enumerate(depths)})
         return result

@@ -25,6 +25,8 @@ from learners.change_detection import QUORUM_REACHED, RunDetectorBank, path_upda
 from learners.jit import njit
 from learners.nested_tree import NestedTree
 from learners.node_models import LinearNodes
+from learners.shrinkage import ARM, ARMED, FADE
+from learners.shrinkage import N_SCALARS as SHRINK_SCALARS
 
 #: Largest 2^n the per-node tables allow, and most bits of a bin key.
 MAX_CHILDREN = 1024
@@ -34,10 +36,10 @@ MAX_KEY_BITS = 62
 CHILD, GROUP, COUNT, NEEDED = 0, 1, 2, 3
 # Layout of ``floats``: low (n), width (n), high (n), these scalars, the outputs' running
 # mean (o) and sum of squared deviations (o).
-OUT_COUNT, ABS_THRESHOLD, REL_THRESHOLD, FORGETTING = 0, 1, 2, 3
-N_SCALARS = 4
+OUT_COUNT, ABS_THRESHOLD, REL_THRESHOLD, FORGETTING, ROOT_CHOP = 0, 1, 2, 3, 4
+N_SCALARS = 5
 # Status bits of the learn kernel (negative: bad input, nothing changed).
-CLIPPED, ALARM, SPLIT_CHECK, QUORUM = 1, 2, 4, 8
+CLIPPED, ALARM, SPLIT_CHECK, QUORUM, STOPPED_PAYING = 1, 2, 4, 8, 16
 BAD_X, BAD_Y = -1, -2
 # ``ints`` = [n, o, D, cells, min_samples_split, has_detector,
 #             spread (cells entries), shifts (D + 1 entries)].
@@ -123,16 +125,111 @@ def _threshold(floats, n, o):
 
 
 @njit(cache=True)
-def predict_linear(x, ints, floats, nodes, model):
-    """(status, prediction): status as ``learn_linear``'s (CLIPPED or BAD_X)."""
+def predict_linear(x, ints, floats, nodes, model, shrink):
+    """(status, prediction): status as ``learn_linear``'s (CLIPPED or BAD_X); the
+    deepest node's map, or the path's shrunk by ``shrink`` (a ``PathShrinkage`` state;
+    empty: none)."""
     n, o = ints[0], ints[1]
     xc = np.empty(n)
     path = np.empty(ints[2] + 1, dtype=np.int64)
     key, clipped = _clip_and_key(x, xc, ints, floats)
     if key < 0:
         return BAD_X, np.zeros(o)
-    node = path[_path(key, ints, nodes, path) - 1]
-    return clipped, node_predict(model[node], xc, n, o)
+    length = _path(key, ints, nodes, path)
+    if shrink.size == 0 or length == 1:
+        return clipped, node_predict(model[path[length - 1]], xc, n, o)
+    predictions = np.empty((length, o))
+    leverages = np.empty(length)
+    for position in range(length):
+        row = model[path[position]]
+        predictions[position] = node_predict(row, xc, n, o)
+        leverages[position] = _leverage(row, xc, n, o)
+    prediction = np.empty(o)
+    _combine(predictions, leverages, length, _chosen(shrink), prediction)
+    return clipped, prediction
+
+
+@njit(cache=True)
+def _leverage(row, xc, n, o):
+    """phi' P phi of one node at ``xc`` (``LinearNodes.path_terms``)."""
+    m = n + 1
+    phi = np.empty(m)
+    for k in range(n):
+        phi[k] = (xc[k] - row[k]) / row[n + k]
+    phi[n] = 1.0
+    covariance = 2 * n + o * m
+    total = 0.0
+    for i in range(m):
+        p_phi = 0.0
+        for k in range(m):
+            p_phi += phi[k] * row[covariance + k * m + i]
+        total += p_phi * phi[i]
+    return total
+
+
+@njit(cache=True)
+def _chosen(shrink):
+    """``PathShrinkage.chosen``: the candidate with the lowest loss, the first on ties."""
+    count = (shrink.size - SHRINK_SCALARS) // 2
+    best = 0
+    for i in range(1, count):
+        if shrink[SHRINK_SCALARS + count + i] < shrink[SHRINK_SCALARS + count + best]:
+            best = i
+    return shrink[SHRINK_SCALARS + best]
+
+
+@njit(cache=True)
+def _combine(predictions, leverages, length, lam, out):
+    """``PathShrinkage.combine`` into ``out``."""
+    o = out.size
+    if lam == 0.0:
+        for j in range(o):
+            out[j] = predictions[length - 1, j]
+        return
+    for j in range(o):
+        out[j] = predictions[0, j]
+    if lam == np.inf:
+        return
+    for k in range(1, length):
+        weight = 1.0 + lam * leverages[k]
+        for j in range(o):
+            out[j] += (predictions[k, j] - predictions[k - 1, j]) / weight
+
+
+@njit(cache=True)
+def _score(shrink, predictions, leverages, length, y):
+    """``PathShrinkage.update``: every candidate scored on the sample."""
+    o = y.size
+    count = (shrink.size - SHRINK_SCALARS) // 2
+    fade = shrink[FADE]
+    combined = np.empty(o)
+    for i in range(count):
+        _combine(predictions, leverages, length, shrink[SHRINK_SCALARS + i], combined)
+        total = 0.0
+        for j in range(o):
+            error = y[j] - combined[j]
+            total += error * error
+        loss = SHRINK_SCALARS + count + i
+        shrink[loss] = fade * shrink[loss] + total
+
+
+@njit(cache=True)
+def _stopped_paying(shrink):
+    """``PathShrinkage.subtree_stopped_paying``."""
+    count = (shrink.size - SHRINK_SCALARS) // 2
+    if count < 2 or shrink[SHRINK_SCALARS + count - 1] != np.inf:
+        return False
+    losses = SHRINK_SCALARS + count
+    best = shrink[losses]
+    for i in range(1, count - 1):
+        best = min(best, shrink[losses + i])
+    if best <= 0.0:
+        return False
+    ratio = shrink[losses + count - 1] / best
+    if ratio >= ARM:
+        shrink[ARMED] = 1.0
+        return False
+    return shrink[ARMED] != 0.0 and ratio <= 1.0
 
 
 @njit(cache=True)
@@ -167,13 +264,15 @@ def learn_linear(
     sample_time,
     slot,
     time,
+    shrink,
 ):
     """One sample's compiled path (NestedTree.learn up to the Python-side events), and
     the sample written into the sample arrays at ``slot`` (its bin lists stay Python's).
 
     Returns (status, bin key, deepest node, its subspace index, alarm node): status bits
     CLIPPED, ALARM (the alarm node's detector confirmed a change alone: chop it), QUORUM
-    (a quorum of alarms: ``NestedTree.chop_confirmed``), SPLIT_CHECK (the
+    (a quorum of alarms: ``NestedTree.chop_confirmed``), STOPPED_PAYING (the subtree
+    stopped paying: ``NestedTree.chop_to_root``), SPLIT_CHECK (the
     deepest node's subspace is due a split check), or BAD_X / BAD_Y with nothing changed.
     """
     n, o, depth = ints[0], ints[1], ints[2]
@@ -198,6 +297,9 @@ def learn_linear(
     forgetting = floats[base + FORGETTING]
     phi = np.empty(m)
     p_phi = np.empty(m)
+    shrinking = shrink.size > 0
+    predictions = np.empty((length, o))
+    leverages = np.empty(length)
     for position in range(length):
         row = model[path[position]]
         for k in range(n):
@@ -211,11 +313,18 @@ def learn_linear(
                 total += row[covariance + i * m + k] * phi[k]
             p_phi[i] = total
             denominator += phi[i] * total
+        if shrinking:  # phi' P phi: _leverage's products in its order (P is symmetric)
+            leverage = 0.0
+            for i in range(m):
+                leverage += p_phi[i] * phi[i]
+            leverages[position] = leverage
         squared = 0.0
         for j in range(o):
             total = 0.0
             for k in range(m):
                 total += row[weights + j * m + k] * phi[k]
+            if shrinking:
+                predictions[position, j] = total
             error = y[j] - total
             squared += error * error
             for k in range(m):
@@ -228,6 +337,8 @@ def learn_linear(
             for i in range(m * m):
                 row[covariance + i] /= forgetting
         errors[position] = squared
+    if shrinking:
+        _score(shrink, predictions, leverages, length, y)
     # Output statistics (NestedTree._track_outputs).
     count = floats[base + OUT_COUNT] + 1.0
     floats[base + OUT_COUNT] = count
@@ -263,6 +374,8 @@ def learn_linear(
             return status | ALARM, key, deepest, index, path[fired]
         if fired == QUORUM_REACHED:
             return status | QUORUM, key, deepest, index, -1
+    if floats[base + ROOT_CHOP] != 0.0 and _stopped_paying(shrink):
+        return status | STOPPED_PAYING, key, deepest, index, -1
     if length - 1 < depth:
         split_sum[deepest, index] += error
         nodes[deepest, COUNT, index] += 1
@@ -427,6 +540,8 @@ class CompiledTree(NestedTree):
         scalars[ABS_THRESHOLD] = np.nan if self.split_threshold is None else self.split_threshold
         scalars[REL_THRESHOLD] = self.split_threshold_relative
         scalars[FORGETTING] = self.model.forgetting
+        scalars[ROOT_CHOP] = float(self.root_chop)
+        self._shrink = np.zeros(0) if self.shrinkage is None else self.shrinkage.state
         self._floats = np.concatenate([low, high - low, high, scalars, np.zeros(2 * o)])
         self.x_shape, self.y_shape = (n,), (o,)  # what the kernels take
         if not has_detector:  # placeholders of the kernel's detector arguments
@@ -469,6 +584,7 @@ class CompiledTree(NestedTree):
             self.sample_time,
             slot,
             self.time + 1,
+            self._shrink,
         )
         if status < 0:
             return status
@@ -478,6 +594,9 @@ class CompiledTree(NestedTree):
             self.chop(alarm_node, self.detectors.onset(alarm_node))
         elif status & QUORUM:
             self.chop_confirmed()
+        elif status & STOPPED_PAYING:
+            if self.children[0]:
+                self.chop_to_root()
         elif status & SPLIT_CHECK:
             self._consider_split(deepest, index)
         return status
@@ -505,7 +624,9 @@ class CompiledTree(NestedTree):
 
     def predict_raw(self, x: np.ndarray) -> tuple[int, np.ndarray]:
         """(status, prediction) for a float64 vector of the right shape (CLIPPED or BAD_X)."""
-        return predict_linear(x, self._ints, self._floats, self._nodes, self.model.state)
+        return predict_linear(
+            x, self._ints, self._floats, self._nodes, self.model.state, self._shrink
+        )
 
     def learn(self, x: np.ndarray, y: np.ndarray) -> None:
         self.learn_raw(x, y)
@@ -524,6 +645,7 @@ class CompiledTree(NestedTree):
             super()._reset_node(node)
             return
         self.model.ensure_capacity(node + 1)
+        self._update_prior()
         init_linear_node(
             self.model.state,
             node,

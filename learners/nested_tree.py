@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from learners.change_detection import QUORUM_REACHED, RunDetectorBank
+from learners.shrinkage import PathShrinkage
 
 
 class NestedTree:
@@ -37,6 +38,10 @@ class NestedTree:
         min_samples_split: stored samples a subspace needs before it may split.
         max_samples: cap on stored samples.
         max_train: most recent samples a refit (feed-forward retraining) uses.
+        shrinkage: the prediction's shrinkage along the path (``learners.shrinkage``;
+            linear nodes), or None to predict with the deepest node (the seed).
+        auto_prior: set each new node's prior variance from ``shrinkage``.
+        root_chop: chop back to the root when the subtree stopped paying (``shrinkage``).
     """
 
     def __init__(
@@ -53,6 +58,9 @@ class NestedTree:
         min_samples_split,
         max_samples,
         max_train,
+        shrinkage: PathShrinkage | None = None,
+        auto_prior: bool = False,
+        root_chop: bool = False,
     ):
         self.low, self.high = low, high
         self.n_inputs, self.n_outputs = len(low), int(n_outputs)
@@ -64,6 +72,9 @@ class NestedTree:
         self.min_samples_split = int(min_samples_split)
         self.max_samples = int(max_samples)
         self.max_train = int(max_train)
+        if (auto_prior or root_chop) and shrinkage is None:
+            raise ValueError("auto_prior and root_chop need a shrinkage")
+        self.shrinkage, self.auto_prior, self.root_chop = shrinkage, auto_prior, root_chop
         n, depth = self.n_inputs, self.max_depth
         self._cells = 1 << depth
         self._low, self._width = low.tolist(), (high - low).tolist()
@@ -162,14 +173,20 @@ class NestedTree:
     # -- learning ---------------------------------------------------------------------
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        """Prediction of the deepest node containing ``x`` (clipped into the box)."""
-        return self.model.predict(self.path(self.bin_key(x.tolist()))[-1], x)
+        """Prediction at ``x`` (clipped into the box): the deepest node's, or the path's
+        shrunk by ``shrinkage``."""
+        nodes = self.path(self.bin_key(x.tolist()))
+        if self.shrinkage is None or len(nodes) == 1:
+            return self.model.predict(nodes[-1], x)
+        return self.shrinkage.predict(*self.model.path_terms(nodes, x))
 
     def learn(self, x: np.ndarray, y: np.ndarray) -> None:
         """Learn one sample (``x`` clipped into the box, both validated)."""
         self.time += 1
         bin_key = self.bin_key(x.tolist())
         nodes = self.path(bin_key)
+        if self.shrinkage is not None:  # scored before the sample is learned
+            self.shrinkage.update(*self.model.path_terms(nodes, x), y)
         squared_errors, due = self.model.learn_path(nodes, x, y)
         errors = squared_errors.tolist()
         self._track_outputs(y.tolist())
@@ -184,6 +201,10 @@ class NestedTree:
             if fired >= 0:  # one detector confirmed a change alone
                 self.chop(nodes[fired], self.detectors.onset(nodes[fired]))
                 return
+        if self.root_chop and self.shrinkage.subtree_stopped_paying():
+            if self.children[0]:  # (armed only once the root had children)
+                self.chop_to_root()
+            return
         for node in due:
             self.model.fit(node, *self._node_samples(node, self.max_train))
         if self.depth[deepest] < self.max_depth:
@@ -288,6 +309,7 @@ class NestedTree:
         return node
 
     def _reset_node(self, node: int) -> None:
+        self._update_prior()
         low, high = self.box(node)
         self.model.init_node(node, self.parent[node], 0.5 * (low + high), 0.5 * (high - low))
         if self.detectors is not None:
@@ -387,6 +409,16 @@ class NestedTree:
         raised = min(self.detectors.raised(node) for node in alarmed)
         return self.chop(ancestors[-1], max(onset, raised))
 
+    def chop_to_root(self) -> dict[str, int]:
+        """Chop the whole subtree when it stopped paying (``learners.shrinkage``): the
+        root's map is kept, and the samples older than half the losses' memory, which
+        mostly describe the function before the change, are dropped."""
+        return self.chop(0, self.time - self.shrinkage.memory // 2)
+
+    def _update_prior(self) -> None:
+        if self.auto_prior:
+            self.model.prior_variance = self.shrinkage.prior_variance()
+
     def _ancestors(self, node: int) -> list[int]:
         """Root -> ``node``."""
         chain = [node]
@@ -433,9 +465,12 @@ class NestedTree:
         # in the others, the arm would stop moving and its samples would never excite
         # them again. Samples after the change overrule the old map where they say
         # anything, as they did a fresh prior.
+        self._update_prior()
         self.model.restart(node)
         if self.detectors is not None:
             self.detectors.reset(node, self.time)
+        if node == 0 and self.shrinkage is not None:
+            self.shrinkage.reset()  # the losses scored a tree that is gone
         self.model.fit(node, *self._node_samples(node, self.max_train))
         event = {
             "sample": self.time,

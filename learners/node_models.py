@@ -183,6 +183,17 @@ class LinearNodes(_NodeArrays):
         weights = self.weights(node)
         return weights[:, :-1] @ self._local(node, x) + weights[:, -1]
 
+    def path_terms(self, nodes, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(predictions (nodes, outputs), leverages phi' P phi (nodes,)) of ``nodes`` at
+        ``x``: what ``learners.shrinkage`` combines."""
+        predictions = np.empty((len(nodes), self.n_outputs))
+        leverages = np.empty(len(nodes))
+        for position, node in enumerate(nodes):
+            predictions[position] = self.predict(node, x)
+            phi = np.append(self._local(node, x), 1.0)
+            leverages[position] = phi @ self.covariance(node) @ phi
+        return predictions, leverages
+
     def predict_many(self, node: int, inputs: np.ndarray) -> np.ndarray:
         weights = self.weights(node)
         return self._local(node, inputs) @ weights[:, :-1].T + weights[:, -1]

@@ -19,9 +19,10 @@ from hypothesis import strategies as st
 
 from learners import jit
 from learners.kohonen import KohonenNet
-from learners.nested import NestedNetwork
+from learners.nested import NOISY, NestedNetwork
 from learners.nested_core import CompiledTree
 from learners.nested_tree import NestedTree
+from learners.shrinkage import ARMED
 
 TOLERANCE = 1e-12
 DETECTOR_TOLERANCE = 1e-9
@@ -67,6 +68,13 @@ def assert_same_tree(compiled, reference, tolerance=TOLERANCE) -> None:
     assert [s for s, key in enumerate(a.slot_bin) if key is not None] == live
     assert np.array_equal(a.sample_x[live], b.sample_x[live])
     assert close(a.threshold(), b.threshold())
+    if b.shrinkage is not None:
+        # The losses are running sums over every sample, like the detectors' (tolerance).
+        assert close(a.shrinkage.losses, b.shrinkage.losses, DETECTOR_TOLERANCE)
+        assert a.shrinkage.chosen() == b.shrinkage.chosen()
+        assert np.array_equal(a.shrinkage.candidates, b.shrinkage.candidates)
+        assert a.shrinkage.state[ARMED] == b.shrinkage.state[ARMED]
+        assert a.model.prior_variance == b.model.prior_variance
     mine, theirs = compiled.stats(), reference.stats()
     # Memory differs by the compiled core's lookup tables (CompiledTree.table_bytes).
     assert mine.pop("memory_bytes") > theirs.pop("memory_bytes") and mine == theirs
@@ -90,7 +98,10 @@ def streams(draw):
         detector_window=draw(st.sampled_from([40, 400])),
         detector_warmup=draw(st.integers(0, 5)),
         detector_trained=draw(st.integers(1, 3)),
+        shrinkage=draw(st.sampled_from([0.0, 0.3, "auto"])),
     )
+    if hyperparameters["shrinkage"] == "auto" and draw(st.booleans()):
+        hyperparameters["prior_variance"] = "auto"
     count = draw(st.integers(50, 600))
     return n_inputs, n_outputs, seed, hyperparameters, count
 
@@ -159,6 +170,25 @@ def test_the_streams_exercise_chops_evictions_and_deep_trees():
     assert stats["n_chops"] >= 1 and stats["max_depth_reached"] >= 3
     assert stats["n_samples"] <= 50 < stats["n_learned"]  # evicted
     assert stats["n_clipped"] > 0
+
+
+def test_compiled_core_chops_to_the_root_as_the_reference():
+    """The noisy preset on a global change in 10 inputs (tests/learners/test_shrinkage.py):
+    the chop back to the root, the automatic prior and the shrunk predictions agree."""
+    from tests.learners.test_shrinkage import noisy_stream
+
+    x, y = noisy_stream(9000, 1, change=8000)
+    nets = [
+        NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, core=core, **NOISY)
+        for core in ("compiled", "numpy")
+    ]
+    for xi, yi in zip(x, y, strict=True):
+        predictions = [net.predict_one(xi) for net in nets]
+        assert close(*predictions, TOLERANCE_FORGETTING)
+        for net in nets:
+            net.learn_one(xi, yi)
+    assert [event["depth"] for event in nets[1].events] == [0]
+    assert_same_tree(*nets, TOLERANCE_FORGETTING)
 
 
 def test_unsupported_shapes_fall_back_to_the_reference():
