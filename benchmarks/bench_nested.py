@@ -2,8 +2,10 @@
 
 Prints, in one run (budgets from DESIGN.md section 9 and issue 13, on one core):
 - learn_one/s and predict_one/s, linear nodes, 5 inputs, 3 outputs, max depth 6, compiled
-  core (budgets >= 60,000 and >= 150,000) and the numpy reference, on a uniform stream and
-  on a concentrated one whose tree grows to depth 6 (long root-to-leaf paths);
+  core (budgets >= 60,000 and >= 150,000), the same with ``shrinkage="auto"`` (no budget:
+  it scores 11 candidates per sample and a prediction reads every node's covariance) and
+  the numpy reference, on a uniform stream and on a concentrated one whose tree grows to
+  depth 6 (long root-to-leaf paths);
 - the same for River's iSOUP tree (multi-target Hoeffding tree) on the same streams, and
   the ratio nested / iSOUP (budget >= 5);
 - the Kohonen net's learn_one, compiled / numpy reference (budget >= 3);
@@ -74,14 +76,17 @@ def predict_all(net, x) -> float:
     return time.process_time() - start
 
 
-def rates(kind: str, count: int, core: str) -> tuple[float, float]:
+def rates(
+    kind: str, count: int, core: str, label: str = "", **hyperparameters
+) -> tuple[float, float]:
     x, y = stream(kind, count, seed=0)
     # Every kernel (learn, predict, a split's) compiled or loaded from the cache before
     # timing: a throwaway network splits on the first samples.
-    warm = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, max_depth=6, core=core)
+    settings = dict(low=LOW, high=HIGH, n_outputs=3, seed=0, max_depth=6, core=core)
+    warm = NestedNetwork(**settings, **hyperparameters)
     learn_all(warm, x[:500], y[:500])
     warm.predict_one(x[0])
-    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, max_depth=6, core=core)
+    net = NestedNetwork(**settings, **hyperparameters)
     net.learn_one(x[0], y[0])
     learn_seconds = learn_all(net, x[1:], y[1:])
     probes, _ = stream(kind, count, seed=1)
@@ -89,7 +94,7 @@ def rates(kind: str, count: int, core: str) -> tuple[float, float]:
     stats = net.stats()
     learn_rate, predict_rate = (count - 1) / learn_seconds, count / predict_seconds
     print(
-        f"{kind:>12} {core:>8}: learn_one/s {learn_rate:9,.0f}   "
+        f"{kind:>12} {core:>8}{label}: learn_one/s {learn_rate:9,.0f}   "
         f"predict_one/s {predict_rate:9,.0f}   "
         f"(nodes {stats['n_nodes']:.0f}, deepest {stats['max_depth_reached']:.0f}, "
         f"chops {stats['n_chops']:.0f})"
@@ -213,6 +218,7 @@ def main() -> None:
     print("Nested network, linear nodes, 5 in / 3 out, max depth 6 (CPU time, one core)")
     for kind in ("uniform", "concentrated"):
         learn, predict = rates(kind, count, "compiled")
+        rates(kind, count, "compiled", " shrinkage auto", shrinkage="auto")
         rates(kind, count // 4, "numpy")
         river = isoup_rates(kind, count // 4)
         if river is not None:

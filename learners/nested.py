@@ -73,8 +73,9 @@ class NestedNetwork:
             ``learners.shrinkage.CANDIDATES`` by prequential squared error and, with
             ``chop``, also chops the tree back to its root when the root alone predicts as
             well as the tree (a global change). The default is 0 by measurement: on the
-            noise-free reach task every other choice raised e3 before the drift (``quick``,
-            fast camera: 0.33 mm with 0.03, 0.40 with 0.3, 0.44 with "auto", against 0.325),
+            noise-free reach task the other choices raised e3 before the drift or lost the
+            refocus recovery (``quick``, fast camera, 2 seeds: 0.325 mm with 0; 0.33 with 0.03,
+            refocus not recovered; 0.40 with 0.3; 0.49 with "auto" and the automatic prior),
             while on noisy streams "auto" lowers the error (``NOISY``; README, FriedmanDrift).
         shrinkage_memory: samples over which the candidates' squared errors are faded.
         forgetting: RLS forgetting factor in (0, 1], applied per sample routed through a

@@ -82,8 +82,9 @@ class LinearNodes(_NodeArrays):
             (with forgetting 1) and the reach task is noise-free: there 1 biases every deep
             node for ever (``quick``, fast camera: e3 0.51 mm before the drift vs 0.32 mm,
             neither drift recovered). Priors set from the output variance over the recent
-            prediction error, or chosen by leave-one-out at each split, did no better there
-            (README, FriedmanDrift).
+            prediction error, or chosen by leave-one-out at each split, did no better there;
+            1 / the shrinkage chosen online (``NestedNetwork(prior_variance="auto")``) helps
+            noisy streams but not the reach task either (README, FriedmanDrift).
         forgetting: RLS forgetting factor in (0, 1]; 1 = no forgetting. Per update of the
             node: each sample the node learns divides P by it, so older samples weigh
             ``forgetting^k`` after k more (``fit`` is the batch equivalent). P stays exactly
