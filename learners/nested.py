@@ -32,7 +32,7 @@ from learners.nested_core import BAD_X, CLIPPED, CompiledLinearNodes, CompiledTr
 from learners.nested_tree import NestedTree
 from learners.node_models import FeedForwardNodes, LinearNodes
 from learners.registry import register
-from learners.shrinkage import CANDIDATES, PRIOR_BOUNDS, PathShrinkage
+from learners.shrinkage import CANDIDATES, MEMORY, PRIOR_BOUNDS, PathShrinkage
 
 NODE_MODELS = ("linear", "ff")
 CORES = ("compiled", "numpy")
@@ -127,7 +127,7 @@ class NestedNetwork:
         min_samples_split: int | None = None,
         prior_variance: float | str = 100.0,
         shrinkage: float | str = 0.0,
-        shrinkage_memory: int = 1000,
+        shrinkage_memory: int = MEMORY,
         forgetting: float = 1.0,
         max_samples: int = 100_000,
         chop: bool = True,

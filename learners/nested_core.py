@@ -223,13 +223,11 @@ def _stopped_paying(shrink):
     best = shrink[losses]
     for i in range(1, count - 1):
         best = min(best, shrink[losses + i])
-    if best <= 0.0:
-        return False
-    ratio = shrink[losses + count - 1] / best
-    if ratio >= ARM:
+    root = shrink[losses + count - 1]
+    if root > 0.0 and root >= ARM * best:
         shrink[ARMED] = 1.0
         return False
-    return shrink[ARMED] != 0.0 and ratio <= 1.0
+    return shrink[ARMED] != 0.0 and root <= best
 
 
 @njit(cache=True)

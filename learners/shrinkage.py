@@ -44,6 +44,8 @@ PRIOR_BOUNDS = (0.3, 100.0)
 #: How much better than the root alone (loss ratio) the tree must have been before the
 #: root's overtaking it counts as a change.
 ARM = 1.1
+#: Samples over which the candidates' squared errors are faded (``shrinkage_memory``).
+MEMORY = 1000
 # Layout of ``state``: these scalars, the candidates (L), their faded losses (L).
 FADE, ARMED, N_SCALARS = 0, 1, 2
 
@@ -56,7 +58,7 @@ class PathShrinkage:
         memory: samples over which the candidates' squared errors are faded.
     """
 
-    def __init__(self, candidates=CANDIDATES, memory: int = 1000):
+    def __init__(self, candidates=CANDIDATES, memory: int = MEMORY):
         values = np.sort(np.array(candidates, dtype=np.float64).ravel())
         if len(values) == 0 or np.isnan(values).any() or (values < 0).any():
             raise ValueError(f"shrinkage candidates must be >= 0, got {list(candidates)}")
@@ -117,15 +119,10 @@ class PathShrinkage:
     def subtree_stopped_paying(self) -> bool:
         """Whether the root alone now predicts as well as the tree that was once ``ARM``
         better (updates the arming; needs inf among the candidates, else False)."""
-        candidates = self.candidates
-        if candidates[-1] != np.inf or self.n_candidates < 2:
+        if self.candidates[-1] != np.inf or self.n_candidates < 2:
             return False
-        losses = self.losses
-        best = losses[:-1].min()
-        if best <= 0.0:
-            return False
-        ratio = losses[-1] / best
-        if ratio >= ARM:
+        root, best = self.losses[-1], self.losses[:-1].min()
+        if root > 0.0 and root >= ARM * best:  # (no error yet is no evidence)
             self.state[ARMED] = 1.0
             return False
-        return bool(self.state[ARMED]) and ratio <= 1.0
+        return bool(self.state[ARMED]) and root <= best

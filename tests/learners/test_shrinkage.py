@@ -135,6 +135,7 @@ def set_losses(shrinkage, tree, root):
 
 def test_the_subtree_stops_paying_only_after_it_paid():
     shrinkage = PathShrinkage()
+    assert not shrinkage.subtree_stopped_paying()  # no error yet: no evidence either way
     set_losses(shrinkage, 1.0, 1.0)
     assert not shrinkage.subtree_stopped_paying()  # never armed: no tree has paid yet
     set_losses(shrinkage, 1.0, ARM * 0.999)
@@ -151,6 +152,14 @@ def test_the_subtree_stops_paying_only_after_it_paid():
     assert not shrinkage.losses.any()
     set_losses(shrinkage, 1.0, 0.5)
     assert not shrinkage.subtree_stopped_paying()  # reset disarms
+
+
+def test_a_perfect_tree_has_paid_and_two_candidates_suffice():
+    shrinkage = PathShrinkage((0.0, np.inf))
+    shrinkage.losses[:] = [0.0, 1.0]  # the tree exact, the root not
+    assert not shrinkage.subtree_stopped_paying()
+    shrinkage.losses[:] = [0.5, 0.5]
+    assert shrinkage.subtree_stopped_paying()
 
 
 def test_without_the_root_among_the_candidates_the_subtree_is_never_judged():
