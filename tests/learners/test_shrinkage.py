@@ -285,3 +285,31 @@ def test_bad_hyperparameters_are_named(hyperparameters, message):
     net = NestedNetwork(low=[0, 0], high=[1, 1], n_outputs=1, **hyperparameters)
     with pytest.raises(ValueError, match=message):
         net.predict_one(np.array([0.5, 0.5]))
+
+
+def learned_noisy_net(core="compiled"):
+    x, y = noisy_stream(3000, 5)
+    net = ten_inputs(core=core, **NOISY)
+    prequential_mae(net, x, y)
+    return net, x
+
+
+@pytest.mark.parametrize("core", ["compiled", "numpy"])
+def test_a_chop_restarts_the_node_from_the_prior_chosen_now(core):
+    net, x = learned_noisy_net(core)
+    tree = net.tree
+    shrinkage = tree.shrinkage
+    shrinkage.losses[:] = 1.0
+    shrinkage.losses[list(shrinkage.candidates).index(3.0)] = 0.0  # lambda 3 chosen now
+    net.chop(x[0], depth=0)  # every sample dropped: the root keeps its prior alone
+    assert np.array_equal(tree.model.covariance(0), np.eye(11) / 3.0)
+
+
+@pytest.mark.parametrize("core", ["compiled", "numpy"])
+def test_a_chop_to_the_root_forgets_the_losses_of_the_tree_that_is_gone(core):
+    net, x = learned_noisy_net(core)
+    shrinkage = net.tree.shrinkage
+    shrinkage.losses[:] = np.arange(len(CANDIDATES), 0, -1)  # root alone worst: armed
+    assert not shrinkage.subtree_stopped_paying()
+    net.chop(x[0], depth=0)
+    assert not shrinkage.losses.any() and not shrinkage.subtree_stopped_paying()
