@@ -58,9 +58,9 @@ class NestedTree:
         min_samples_split,
         max_samples,
         max_train,
-        shrinkage: PathShrinkage | None = None,
-        auto_prior: bool = False,
-        root_chop: bool = False,
+        shrinkage: PathShrinkage | None,
+        auto_prior: bool,
+        root_chop: bool,
     ):
         self.low, self.high = low, high
         self.n_inputs, self.n_outputs = len(low), int(n_outputs)

@@ -16,6 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from learners.nested import NOISY, NestedNetwork
+from learners.nested_tree import NestedTree
+from learners.node_models import LinearNodes
 from learners.shrinkage import ARM, CANDIDATES, PRIOR_BOUNDS, PathShrinkage
 
 finite = st.floats(-1e3, 1e3, allow_nan=False)
@@ -314,3 +316,24 @@ def test_a_chop_to_the_root_forgets_the_losses_of_the_tree_that_is_gone(core):
     assert not shrinkage.subtree_stopped_paying()
     net.chop(x[0], depth=0)
     assert not shrinkage.losses.any() and not shrinkage.subtree_stopped_paying()
+
+
+@pytest.mark.parametrize(("auto_prior", "root_chop"), [(True, False), (False, True)])
+def test_a_tree_refuses_the_automatic_parts_without_a_shrinkage(auto_prior, root_chop):
+    with pytest.raises(ValueError, match="need a shrinkage"):
+        NestedTree(
+            np.zeros(2),
+            np.ones(2),
+            1,
+            model=LinearNodes(2, 1),
+            detectors=None,
+            max_depth=3,
+            split_threshold=None,
+            split_threshold_relative=1e-3,
+            min_samples_split=6,
+            max_samples=100,
+            max_train=100,
+            shrinkage=None,
+            auto_prior=auto_prior,
+            root_chop=root_chop,
+        )
