@@ -166,9 +166,9 @@ def learn_checking_automatic_chops(net, x, y) -> None:
     (those and no others are gone), its detector is fresh and it was refitted on the kept
     samples from its map at the chop."""
     tree, n_events = net.tree, len(net.events)
-    stored = {
-        int(tree.sample_time[s]): tree.sample_x[s].copy() for b in tree.bins.values() for s in b
-    }
+    # The stored samples before: array copies, read into a dict only after a chop (a dict
+    # of every sample on every call made the tests using this quadratic in their length).
+    times, inputs, live = tree.sample_time.copy(), tree.sample_x.copy(), list(tree.slot_bin)
     xc = np.clip(x, tree.low, tree.high)
     path = tree.path(tree.bin_key(xc.tolist()))
     maps = {m: (tree.model.weights(m).copy(), tree.model.covariance(m).copy()) for m in path}
@@ -177,6 +177,7 @@ def learn_checking_automatic_chops(net, x, y) -> None:
     if len(net.events) == n_events:
         return
     (chop,) = net.events[n_events:]
+    stored = {int(times[s]): inputs[s] for s, key in enumerate(live) if key is not None}
     time, onset = tree.time, chop["onset"]
     assert chop["sample"] == time and 0 <= onset < time
     node = path[chop["depth"]]
