@@ -395,9 +395,12 @@ def test_nested_chop_event_onset_and_dropped_samples():
     y = np.sin(3 * x[:, :1]) * x[:, 1:]
     y[2000:] = 1.0 - y[2000:]
     net = NestedNetwork(low=low, high=high, n_outputs=1, seed=0)
+    for xi, yi in zip(x[:2000], y[:2000], strict=True):
+        net.learn_one(xi, yi)
+    assert net.events == []  # no chop before the change (nothing for the loop below to skip)
     checked = 0
-    for xi, yi in zip(x, y, strict=True):
-        before = pickle.loads(pickle.dumps(net))
+    for xi, yi in zip(x[2000:], y[2000:], strict=True):
+        before = pickle.loads(pickle.dumps(net))  # the tree as the chop found it
         net.learn_one(xi, yi)
         if len(net.events) > len(before.events):
             event = net.events[-1]
