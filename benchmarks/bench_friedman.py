@@ -7,13 +7,14 @@ global-and-slow-gradual ("gsg", gradual changes over a transition window). For e
 30,000 samples and ``--seeds`` streams (3; River's HATR alone ranges 1.99-2.21 on lea over
 seeds 42-44, so one stream decides nothing); every learner predicts each sample before
 learning it (prequential MAE).
-Learners, same run: the nested network with its defaults (the seed's, kept for the
-noise-free reach task), the same with ``chop=False`` ("static": growth only), the nested
-network with ``learners.nested.NOISY`` (early splits, forgetting, the shrinkage and prior
-chosen online and the chop back to the root; designed on these streams, so not a held-out
-result; each part hurts the reach task, see the README), and River's
-HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's budget: nested's MAE
-at most HATR's on all three).
+Learners, same run: the nested network with its defaults (``regime="auto"``: the seed's
+settings until its noise floor decides, ``learners.regime``; on these streams it switches to
+``learners.nested.NOISY`` at sample 2,000), the same with ``regime="seed"`` (the seed's
+settings throughout, kept by the noise-free reach task), the same with ``regime="noisy"``
+(``NOISY`` from the first sample: early splits, forgetting, the shrinkage and prior chosen
+online and the chop back to the root; designed on seeds 42-44, so not a held-out result
+there), and River's HoeffdingAdaptiveTreeRegressor (the drift-aware baseline; issue 13's
+budget: nested's MAE, defaults, at most HATR's on all three).
 
 Usage: python benchmarks/bench_friedman.py [--quick] [--seed N] [--seeds K]
 """
@@ -25,7 +26,7 @@ import time
 
 import numpy as np
 
-from learners.nested import NOISY, NestedNetwork
+from learners.nested import NestedNetwork
 
 SAMPLES = 30_000
 # Change points in samples (River's defaults are for 150k-sample streams).
@@ -68,7 +69,7 @@ def hatr_mae(x, y, seed: int) -> float:
     return total / len(x)
 
 
-LEARNERS = {"nested": {}, "static": {"chop": False}, "noisy": NOISY}
+LEARNERS = {"nested": {}, "seed": {"regime": "seed"}, "noisy": {"regime": "noisy"}}
 
 
 def main() -> None:

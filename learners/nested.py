@@ -22,6 +22,7 @@ Example:
 
 from __future__ import annotations
 
+import inspect
 import pickle
 
 import numpy as np
@@ -31,11 +32,15 @@ from learners.change_detection import RunDetectorBank, evidence_scale
 from learners.nested_core import BAD_X, CLIPPED, CompiledLinearNodes, CompiledTree, supported
 from learners.nested_tree import NestedTree
 from learners.node_models import FeedForwardNodes, LinearNodes
+from learners.regime import NOISY as NOISY_REGIME
+from learners.regime import SAMPLES, NoiseFloor
+from learners.regime import SEED as SEED_REGIME
 from learners.registry import register
 from learners.shrinkage import CANDIDATES, MEMORY, PRIOR_BOUNDS, PathShrinkage
 
 NODE_MODELS = ("linear", "ff")
 CORES = ("compiled", "numpy")
+REGIMES = ("auto", "seed", "noisy")
 #: Hyperparameters for noisy outputs and drift (e.g. River's FriedmanDrift): early splits,
 #: forgetting, and the shrinkage and prior chosen online, with the chop back to the root
 #: (``learners.shrinkage``). Each of them hurts the noise-free reach task, where the
@@ -78,6 +83,14 @@ class NestedNetwork:
             refocus not recovered; 0.40 with 0.3; 0.49 with "auto" and the automatic prior),
             while on noisy streams "auto" lowers the error (``NOISY``; README, FriedmanDrift).
         shrinkage_memory: samples over which the candidates' squared errors are faded.
+        regime: "auto" (default), "seed" or "noisy". "noisy" replaces each of
+            ``min_samples_split``, ``forgetting``, ``shrinkage`` and ``prior_variance``
+            left at its default by ``NOISY``'s value; "seed" keeps them; "auto" starts as
+            "seed" and switches to "noisy" mid-stream when, after ``regime_samples``
+            samples, no node has fitted to within 10 x the split threshold
+            (``learners.regime``: outputs that noisy are what the seed's splitting cannot
+            resolve). Linear nodes only ("auto" is "seed" for feed-forward nodes).
+        regime_samples: the samples "auto" waits for a node fitting that well.
         forgetting: RLS forgetting factor in (0, 1], applied per sample routed through a
             node, so a node forgets in units of its *own* samples (0.998: a memory of
             about 500 of them). The default 1 (no forgetting) is measured: 0.998 tracks
@@ -128,6 +141,8 @@ class NestedNetwork:
         prior_variance: float | str = 100.0,
         shrinkage: float | str = 0.0,
         shrinkage_memory: int = MEMORY,
+        regime: str = "auto",
+        regime_samples: int = SAMPLES,
         forgetting: float = 1.0,
         max_samples: int = 100_000,
         chop: bool = True,
@@ -157,6 +172,8 @@ class NestedNetwork:
         self.prior_variance = prior_variance
         self.shrinkage = shrinkage
         self.shrinkage_memory = shrinkage_memory
+        self.regime = regime
+        self.regime_samples = regime_samples
         self.forgetting = forgetting
         self.max_samples = max_samples
         self.chop_down = chop
@@ -201,15 +218,23 @@ class NestedNetwork:
         if self.core not in CORES:
             raise ValueError(f"core must be one of {CORES}, got {self.core!r}")
         compiled = self.core == "compiled" and kind == "linear" and supported(n_inputs, depth)
-        shrinkage = self._shrinkage(kind)
-        chosen = shrinkage is not None and shrinkage.n_candidates > 1  # "auto"
-        auto_prior = self._auto_prior(chosen)
+        if self.regime not in REGIMES:
+            raise ValueError(f"regime must be one of {REGIMES}, got {self.regime!r}")
+        if self.regime == "noisy" and kind != "linear":
+            raise ValueError('regime="noisy" needs linear nodes (node_model="linear")')
+        changes = self._noisy_values() if kind == "linear" else {}
+        settings = self._settings(kind, n_inputs, changes if self.regime == "noisy" else {})
+        noise_floor = noisy = None
+        if self.regime == "auto" and changes:
+            noise_floor = NoiseFloor(self.regime_samples)
+            noisy = self._settings(kind, n_inputs, changes)
+            noisy.pop("prior_variance")  # set by the tree (``auto_prior``) or unchanged
         if kind == "linear":
             model = (CompiledLinearNodes if compiled else LinearNodes)(
                 n_inputs,
                 n_outputs,
-                prior_variance=PRIOR_BOUNDS[1] if auto_prior else self.prior_variance,
-                forgetting=self.forgetting,
+                prior_variance=settings.pop("prior_variance"),
+                forgetting=settings.pop("forgetting"),
             )
             max_train = self.max_samples
         elif kind == "ff":
@@ -241,7 +266,8 @@ class NestedNetwork:
                 scale=evidence_scale(n_outputs),
                 n_subspaces=1 << n_inputs,
             )
-        min_samples = self.min_samples_split
+        for model_setting in ("prior_variance", "forgetting"):
+            settings.pop(model_setting, None)
         return (CompiledTree if compiled else NestedTree)(
             low,
             high,
@@ -251,17 +277,45 @@ class NestedNetwork:
             max_depth=self.max_depth,
             split_threshold=self.split_threshold,
             split_threshold_relative=self.split_threshold_relative,
-            min_samples_split=2 * (n_inputs + 1) if min_samples is None else min_samples,
             max_samples=self.max_samples,
             max_train=max_train,
-            shrinkage=shrinkage,
-            auto_prior=auto_prior,
-            root_chop=self.chop_down and chosen,
+            **settings,
+            noise_floor=noise_floor,
+            noisy=noisy,
         )
 
-    def _auto_prior(self, chosen_shrinkage: bool) -> bool:
+    def _noisy_values(self) -> dict:
+        """``NOISY``'s value for each of its hyperparameters left at its default."""
+        defaults = inspect.signature(NestedNetwork.__init__).parameters
+        values = {
+            name: value
+            for name, value in NOISY.items()
+            if getattr(self, name) == defaults[name].default
+        }
+        if values.get("shrinkage", self.shrinkage) != "auto":  # the prior needs it
+            values.pop("prior_variance", None)
+        return values
+
+    def _settings(self, kind: str, n_inputs: int, values: dict) -> dict:
+        """The tree's split size, forgetting and shrinkage, and the first node's prior,
+        from the hyperparameters with ``values`` in place of some."""
+        hyper = {name: getattr(self, name) for name in NOISY} | values
+        min_samples = hyper["min_samples_split"]
+        shrinkage = self._shrinkage(kind, hyper["shrinkage"])
+        chosen = shrinkage is not None and shrinkage.n_candidates > 1  # "auto"
+        auto_prior = self._auto_prior(hyper["prior_variance"], chosen)
+        return {
+            "min_samples_split": 2 * (n_inputs + 1) if min_samples is None else min_samples,
+            "forgetting": hyper["forgetting"],
+            "shrinkage": shrinkage,
+            "auto_prior": auto_prior,
+            "root_chop": self.chop_down and chosen,
+            "prior_variance": PRIOR_BOUNDS[1] if auto_prior else hyper["prior_variance"],
+        }
+
+    @staticmethod
+    def _auto_prior(value, chosen_shrinkage: bool) -> bool:
         """Whether ``prior_variance`` is "auto" (which needs ``shrinkage="auto"``)."""
-        value = self.prior_variance
         if isinstance(value, str):
             if value != "auto":
                 raise ValueError(f'prior_variance must be "auto" or a number > 0, got {value!r}')
@@ -272,10 +326,9 @@ class NestedNetwork:
             raise ValueError(f'prior_variance must be "auto" or a number > 0, got {value!r}')
         return False
 
-    def _shrinkage(self, kind: str) -> PathShrinkage | None:
-        """The ``shrinkage`` hyperparameter as a ``PathShrinkage`` (None: the seed's
+    def _shrinkage(self, kind: str, value) -> PathShrinkage | None:
+        """A ``shrinkage`` hyperparameter as a ``PathShrinkage`` (None: the seed's
         deepest-node prediction)."""
-        value = self.shrinkage
         if isinstance(value, str):
             if value != "auto":
                 raise ValueError(f'shrinkage must be "auto" or a number >= 0, got {value!r}')
@@ -341,9 +394,10 @@ class NestedNetwork:
         self.tree.learn(x, y)
 
     def stats(self) -> dict[str, float]:
-        """Counts and sizes: nodes (total and by depth), bins, samples, memory, events, and
-        the shrinkage lambda in use."""
+        """Counts and sizes: nodes (total and by depth), bins, samples, memory, events, the
+        shrinkage lambda in use and the regime (``learners.regime``)."""
         tree = self.tree
+        floor = tree.noise_floor
         depths = np.bincount(
             [tree.depth[n] for n in tree.live_nodes()], minlength=tree.max_depth + 1
         )
@@ -360,6 +414,9 @@ class NestedNetwork:
             "max_depth_reached": float(np.flatnonzero(depths).max()),
             # The lambda that predicts (learners.shrinkage); 0 = the deepest node's map.
             "shrinkage": 0.0 if tree.shrinkage is None else tree.shrinkage.chosen(),
+            # learners.regime: 1 once in the noisy regime; the sample "auto" decided at.
+            "noisy": float(self.regime_in_use == NOISY_REGIME),
+            "regime_decided_at": float(0 if floor is None else floor.decided_at),
         }
         result.update({f"nodes_depth_{d}": float(count) for d, count in enumerate(depths)})
         return result
@@ -376,6 +433,15 @@ class NestedNetwork:
         containers = 200 * len(tree.bins) + 600 * n_nodes
         nodes = n_nodes * (tree.model.node_bytes + tree.table_bytes)
         return samples + nodes + detectors + containers
+
+    @property
+    def regime_in_use(self) -> str:
+        """ "seed" or "noisy" (``learners.regime``), or "undecided" while ``regime="auto"``
+        watches the noise floor."""
+        floor = self.tree.noise_floor
+        if floor is not None:
+            return floor.decision
+        return NOISY_REGIME if self.regime == NOISY_REGIME else SEED_REGIME
 
     @property
     def events(self) -> list[dict[str, int]]:

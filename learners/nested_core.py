@@ -43,7 +43,7 @@ CLIPPED, ALARM, SPLIT_CHECK, QUORUM, STOPPED_PAYING = 1, 2, 4, 8, 16
 BAD_X, BAD_Y = -1, -2
 # ``ints`` = [n, o, D, cells, min_samples_split, has_detector,
 #             spread (cells entries), shifts (D + 1 entries)].
-HEADER = 6
+HEADER, MIN_SPLIT = 6, 4
 
 
 def supported(n_inputs: int, max_depth: int) -> bool:
@@ -558,6 +558,20 @@ class CompiledTree(NestedTree):
 
         Returns the kernel's status: CLIPPED bit set when ``x`` was clipped; BAD_X or
         BAD_Y (negative) with the tree unchanged when an input is not finite."""
+        if self.noise_floor is not None and self.noise_floor.watching:
+            return self._learn_watching(x, y)
+        return self._learn_raw(x, y)
+
+    def _learn_watching(self, x: np.ndarray, y: np.ndarray) -> int:
+        """``learn_raw`` while ``learners.regime`` watches the path's errors."""
+        if not (np.isfinite(x).all() and np.isfinite(y).all()):
+            return self._learn_raw(x, y)  # the kernel's status names the bad vector
+        path_errors = self.path_errors(np.minimum(np.maximum(x, self.low), self.high), y)
+        status = self._learn_raw(x, y)
+        self._watch_noise(*path_errors)
+        return status
+
+    def _learn_raw(self, x: np.ndarray, y: np.ndarray) -> int:
         slot = self._write
         if slot == len(self.slot_bin):  # the sample buffer must grow first
             if not (np.isfinite(x).all() and np.isfinite(y).all()):
@@ -628,6 +642,22 @@ class CompiledTree(NestedTree):
 
     def learn(self, x: np.ndarray, y: np.ndarray) -> None:
         self.learn_raw(x, y)
+
+    def retune(self, *, min_samples_split, forgetting, shrinkage, auto_prior, root_chop):
+        super().retune(
+            min_samples_split=min_samples_split,
+            forgetting=forgetting,
+            shrinkage=shrinkage,
+            auto_prior=auto_prior,
+            root_chop=root_chop,
+        )
+        self._min_split = self.min_samples_split
+        self._ints[MIN_SPLIT] = self.min_samples_split
+        np.minimum(self._nodes[:, NEEDED], self.min_samples_split, out=self._nodes[:, NEEDED])
+        scalars = 3 * self.n_inputs
+        self._floats[scalars + FORGETTING] = self.model.forgetting
+        self._floats[scalars + ROOT_CHOP] = float(self.root_chop)
+        self._shrink = np.zeros(0) if self.shrinkage is None else self.shrinkage.state
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         return self.predict_raw(x)[1]

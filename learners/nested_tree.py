@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from learners.change_detection import QUORUM_REACHED, RunDetectorBank
+from learners.regime import NOISY, NoiseFloor
 from learners.shrinkage import PathShrinkage
 
 
@@ -42,6 +43,8 @@ class NestedTree:
             linear nodes), or None to predict with the deepest node (the seed).
         auto_prior: set each new node's prior variance from ``shrinkage``.
         root_chop: chop back to the root when the subtree stopped paying (``shrinkage``).
+        noise_floor: the regime's watch (``learners.regime``), or None when it is fixed.
+        noisy: ``retune``'s arguments for the noisy regime (with ``noise_floor``).
     """
 
     def __init__(
@@ -61,6 +64,8 @@ class NestedTree:
         shrinkage: PathShrinkage | None,
         auto_prior: bool,
         root_chop: bool,
+        noise_floor: NoiseFloor | None,
+        noisy: dict | None,
     ):
         self.low, self.high = low, high
         self.n_inputs, self.n_outputs = len(low), int(n_outputs)
@@ -75,6 +80,9 @@ class NestedTree:
         if (auto_prior or root_chop) and shrinkage is None:
             raise ValueError("auto_prior and root_chop need a shrinkage")
         self.shrinkage, self.auto_prior, self.root_chop = shrinkage, auto_prior, root_chop
+        if (noise_floor is None) != (noisy is None):
+            raise ValueError("noise_floor and noisy come together")
+        self.noise_floor, self.noisy = noise_floor, noisy
         n, depth = self.n_inputs, self.max_depth
         self._cells = 1 << depth
         self._low, self._width = low.tolist(), (high - low).tolist()
@@ -182,6 +190,45 @@ class NestedTree:
 
     def learn(self, x: np.ndarray, y: np.ndarray) -> None:
         """Learn one sample (``x`` clipped into the box, both validated)."""
+        if self.noise_floor is not None and self.noise_floor.watching:
+            path_errors = self.path_errors(x, y)
+            self._learn(x, y)
+            self._watch_noise(*path_errors)
+        else:
+            self._learn(x, y)
+
+    def path_errors(self, x: np.ndarray, y: np.ndarray) -> tuple[list[int], list[float]]:
+        """(the path's nodes, their squared errors at ``(x, y)``), before it is learned."""
+        nodes = self.path(self.bin_key(x.tolist()))
+        return nodes, [float(np.sum((self.model.predict(n, x) - y) ** 2)) for n in nodes]
+
+    def _watch_noise(self, nodes: list[int], errors: list[float]) -> None:
+        """``learners.regime``: switch to the noisy settings when the floor says so."""
+        if self.noise_floor.observe(nodes, errors, self.threshold(), self.time) == NOISY:
+            self.retune(**self.noisy)
+
+    def retune(
+        self,
+        *,
+        min_samples_split: int,
+        forgetting: float,
+        shrinkage: PathShrinkage | None,
+        auto_prior: bool,
+        root_chop: bool,
+    ) -> None:
+        """Change the split size, forgetting and shrinkage mid-stream (the noisy regime).
+        Subspaces waiting for more samples than the new split size are checked at it."""
+        if (auto_prior or root_chop) and shrinkage is None:
+            raise ValueError("auto_prior and root_chop need a shrinkage")
+        self.min_samples_split = int(min_samples_split)
+        for stats in self.split_stats:
+            for entry in stats.values():
+                entry[2] = min(entry[2], self.min_samples_split)
+        self.model.forgetting = float(forgetting)
+        self.shrinkage, self.auto_prior, self.root_chop = shrinkage, auto_prior, root_chop
+        self._update_prior()
+
+    def _learn(self, x: np.ndarray, y: np.ndarray) -> None:
         self.time += 1
         bin_key = self.bin_key(x.tolist())
         nodes = self.path(bin_key)
@@ -301,6 +348,8 @@ class NestedTree:
             self.group_size.append({})
         self.depth[node], self.prefix[node], self.parent[node] = depth, prefix, parent
         self.children[node], self.groups[node] = {}, {}
+        if self.noise_floor is not None:
+            self.noise_floor.forget(node)
         self.node_of_key[self.key(node)] = node
         if parent >= 0:
             self.children[parent][node] = None

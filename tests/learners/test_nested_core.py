@@ -75,6 +75,9 @@ def assert_same_tree(compiled, reference, tolerance=TOLERANCE) -> None:
         assert np.array_equal(a.shrinkage.candidates, b.shrinkage.candidates)
         assert a.shrinkage.state[ARMED] == b.shrinkage.state[ARMED]
         assert a.model.prior_variance == b.model.prior_variance
+    assert compiled.regime_in_use == reference.regime_in_use
+    assert a.min_samples_split == b.min_samples_split
+    assert a.model.forgetting == b.model.forgetting
     mine, theirs = compiled.stats(), reference.stats()
     # Memory differs by the compiled core's lookup tables (CompiledTree.table_bytes).
     assert mine.pop("memory_bytes") > theirs.pop("memory_bytes") and mine == theirs
@@ -99,6 +102,9 @@ def streams(draw):
         detector_warmup=draw(st.integers(0, 5)),
         detector_trained=draw(st.integers(1, 3)),
         shrinkage=draw(st.sampled_from([0.0, 0.3, "auto"])),
+        # Small regime_samples switch "auto" mid-stream (learners.regime).
+        regime=draw(st.sampled_from(["auto", "seed", "noisy"])),
+        regime_samples=draw(st.sampled_from([20, 150, 2000])),
     )
     if hyperparameters["shrinkage"] == "auto" and draw(st.booleans()):
         hyperparameters["prior_variance"] = "auto"
@@ -132,7 +138,8 @@ def test_compiled_core_equals_the_numpy_reference(case):
         for core in ("compiled", "numpy")
     ]
     x, y = stream(n_inputs, n_outputs, seed, count)
-    tolerance = TOLERANCE if hyperparameters["forgetting"] == 1.0 else TOLERANCE_FORGETTING
+    forgets = hyperparameters["forgetting"] != 1.0 or hyperparameters["regime"] != "seed"
+    tolerance = TOLERANCE_FORGETTING if forgets else TOLERANCE
     probes = np.random.default_rng(seed + 1).uniform(-1.3, 1.3, (30, n_inputs))
     for i, (xi, yi) in enumerate(zip(x, y, strict=True)):
         for net in nets:
@@ -188,6 +195,28 @@ def test_compiled_core_chops_to_the_root_as_the_reference():
         for net in nets:
             net.learn_one(xi, yi)
     assert [event["depth"] for event in nets[1].events] == [0]
+    assert_same_tree(*nets, TOLERANCE_FORGETTING)
+
+
+def test_compiled_core_switches_regime_as_the_reference():
+    """``regime="auto"`` switching to the noisy settings mid-stream (10 inputs, noise 1):
+    both cores switch at the same sample and stay the same learner."""
+    from tests.learners.test_shrinkage import noisy_stream
+
+    x, y = noisy_stream(2500, seed=4)
+    nets = [
+        NestedNetwork(
+            low=np.zeros(10), high=np.ones(10), n_outputs=1, core=core, regime_samples=700
+        )
+        for core in ("compiled", "numpy")
+    ]
+    for xi, yi in zip(x, y, strict=True):
+        predictions = [net.predict_one(xi) for net in nets]
+        assert close(*predictions, TOLERANCE_FORGETTING)
+        for net in nets:
+            net.learn_one(xi, yi)
+    assert [net.stats()["regime_decided_at"] for net in nets] == [700, 700]
+    assert nets[0].stats()["n_splits"] > 0
     assert_same_tree(*nets, TOLERANCE_FORGETTING)
 
 

@@ -338,7 +338,13 @@ def bump(x: np.ndarray) -> np.ndarray:
     )
 
 
-def test_nested_local_change_chops_only_there_and_recovers():
+@pytest.mark.parametrize("regime", ["seed", "auto"])
+def test_nested_local_change_chops_only_there_and_recovers(regime):
+    """The bump is chopped only where it is and recovered faster than without chop. Far
+    regions: untouched bit for bit with the seed's settings; with the default ("auto",
+    which takes the noisy settings on this i.i.d. stream at sample 2,000) their only
+    change is the shrinkage lambda chosen over the whole input box, so far predictions
+    differ slightly and are as accurate (0.002865 vs 0.002863 with and without chop)."""
     n_before, n_after, window = 20_000, 20_000, 1000
     rng = np.random.default_rng(0)
     x = rng.uniform(LOW, HIGH, (n_before + n_after, 5))
@@ -352,12 +358,12 @@ def test_nested_local_change_chops_only_there_and_recovers():
         return np.mean(np.sum((prediction - smooth(near) - bump(near)) ** 2, 1))
 
     # The yardstick: a network that only ever saw the new function (20k samples).
-    fresh = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0)
+    fresh = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, regime=regime)
     for xi in rng.uniform(LOW, HIGH, (n_before, 5)):
         fresh.learn_one(xi, smooth(xi[None])[0] + bump(xi[None])[0])
     target = 2 * near_mse(fresh)
     nets = {
-        chop: NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, chop=chop)
+        chop: NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, chop=chop, regime=regime)
         for chop in (True, False)
     }
     chopped_boxes = []
@@ -380,8 +386,13 @@ def test_nested_local_change_chops_only_there_and_recovers():
     for low, high in chopped_boxes:  # where the bump is above a tenth of its height
         distance = np.linalg.norm(np.maximum(0, np.maximum(low - BUMP_CENTRE, BUMP_CENTRE - high)))
         assert distance <= 0.75
-    far_predictions = [[net.predict_one(p) for p in far] for net in nets.values()]
-    assert np.array_equal(*far_predictions)  # far regions untouched, bit for bit
+    far_predictions = [np.array([net.predict_one(p) for p in far]) for net in nets.values()]
+    if regime == "seed":
+        assert np.array_equal(*far_predictions)  # far regions untouched, bit for bit
+    else:
+        assert nets[True].regime_in_use == "noisy"
+        far_mse = [np.mean(np.sum((p - smooth(far)) ** 2, 1)) for p in far_predictions]
+        assert far_mse[0] <= 1.01 * far_mse[1]
     assert True in recovered
     assert recovered[True] < recovered.get(False, np.inf)
 

@@ -1,0 +1,193 @@
+"""The noise floor (``learners.regime``) and the nested network's ``regime``.
+
+The floor's decision against a slow reference of its rule; the default ("auto") equal to
+the seed's settings bit for bit until it decides, and for ever on noise-free data; the
+switch to ``NOISY``'s values on noisy outputs, keeping what the user set; "noisy" equal to
+passing ``NOISY``; the hyperparameters' errors.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from learners.nested import NOISY, NestedNetwork
+from learners.regime import MARGIN, MEMORY, VISITS, NoiseFloor
+from tests.learners.test_nested_learning import correlated_inputs, smooth
+from tests.learners.test_shrinkage import noisy_stream
+
+LOW, HIGH = -np.ones(5), np.ones(5)
+
+
+def reference_decision(visits_errors, threshold, samples):
+    """The rule written out: per node, the mean of its first MEMORY squared errors, then
+    each new one weighted 1 / MEMORY; "seed" at the first sample whose path has a node
+    with VISITS visits below MARGIN x threshold, else "noisy" at sample ``samples``."""
+    means, counts = {}, {}
+    for time, path in enumerate(visits_errors, start=1):
+        for node, error in path:
+            counts[node] = counts.get(node, 0) + 1
+            n = counts[node]
+            means[node] = error if n == 1 else means[node] + (error - means[node]) / min(n, MEMORY)
+            if n >= VISITS and means[node] < MARGIN * threshold:
+                return "seed", time
+        if time >= samples:
+            return "noisy", time
+    return "undecided", 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(
+        st.lists(st.tuples(st.integers(0, 3), st.floats(0, 2)), min_size=1, max_size=3),
+        min_size=1,
+        max_size=400,
+    ),
+    st.sampled_from([1e-3, 0.01, 0.05]),
+    st.integers(1, 500),
+)
+def test_the_floor_decides_as_its_rule(paths, threshold, samples):
+    floor = NoiseFloor(samples)
+    decision = "undecided"
+    for time, path in enumerate(paths, start=1):
+        decision = floor.observe([n for n, _ in path], [e for _, e in path], threshold, time)
+        if decision != "undecided":
+            break
+    assert (floor.decision, floor.decided_at) == reference_decision(paths, threshold, samples)
+    assert decision == floor.decision
+    assert floor.watching == (decision == "undecided")
+
+
+def test_a_node_counts_only_from_its_visits_on_and_forget_restarts_it():
+    floor = NoiseFloor(10_000)
+    for time in range(1, VISITS):
+        assert floor.observe([0, 1], [1.0, 0.0], 0.01, time) == "undecided"
+    floor.forget(1)  # node 1 was chopped and its id reused: its VISITS - 1 visits are gone
+    time = VISITS
+    for _ in range(VISITS - 1):  # its new visits 1 .. VISITS - 1
+        assert floor.observe([0, 1], [1.0, 0.0], 0.01, time) == "undecided"
+        time += 1
+    assert floor.observe([0, 1], [1.0, 0.0], 0.01, time) == "seed"
+    assert floor.decided_at == time and not floor.watching
+
+
+def test_noise_floor_rejects_a_bad_sample_count():
+    for bad in (0, -3, 2.5):
+        with pytest.raises(ValueError, match="regime_samples"):
+            NoiseFloor(bad)
+
+
+def learn(net, x, y):
+    predictions = []
+    for xi, yi in zip(x, y, strict=True):
+        predictions.append(net.predict_one(xi))
+        net.learn_one(xi, yi)
+    return np.array(predictions)
+
+
+def test_the_default_is_the_seed_bit_for_bit_on_noise_free_bursts():
+    """Noise-free bursts (the reach task's shape, ``correlated_inputs``): "auto" decides
+    "seed" within a few hundred samples and never changes a thing."""
+    rng = np.random.default_rng(3)
+    x = correlated_inputs("bursts", 6000, rng)
+    y = smooth(x)
+    auto = NestedNetwork(low=LOW, high=HIGH, n_outputs=3)
+    seed = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, regime="seed")
+    assert np.array_equal(learn(auto, x, y), learn(seed, x, y))
+    assert auto.regime_in_use == "seed" and 0 < auto.stats()["regime_decided_at"] < 2000
+    assert auto.stats()["noisy"] == 0.0 and auto.tree.min_samples_split == 12
+    assert auto.tree.shrinkage is None and auto.tree.model.forgetting == 1.0
+
+
+@pytest.mark.parametrize("core", ["compiled", "numpy"])
+def test_noisy_outputs_switch_to_the_noisy_settings_at_regime_samples(core):
+    """Friedman #1 with noise 1 (4 % of the output variance): no node fits within 10 x
+    the split threshold, so at sample 500 the network takes ``NOISY``'s values; before,
+    it is the seed exactly."""
+    x, y = noisy_stream(6000, seed=5)
+    auto = NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, core=core,
+                         regime_samples=500)  # fmt: skip
+    seed = NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, core=core,
+                         regime="seed")  # fmt: skip
+    before = learn(auto, x[:500], y[:500])
+    assert np.array_equal(before, learn(seed, x[:500], y[:500]))
+    assert auto.regime_in_use == "noisy" and auto.stats()["regime_decided_at"] == 500
+    tree = auto.tree
+    assert tree.min_samples_split == NOISY["min_samples_split"]
+    assert tree.model.forgetting == NOISY["forgetting"]
+    assert tree.shrinkage is not None and tree.shrinkage.n_candidates > 1
+    assert tree.auto_prior and tree.root_chop
+    after_auto, after_seed = learn(auto, x[500:], y[500:]), learn(seed, x[500:], y[500:])
+    assert auto.stats()["n_splits"] > seed.stats()["n_splits"]  # splits at 4, not 22
+    assert auto.stats()["shrinkage"] > 0  # the chosen lambda shrinks
+    error = lambda p: np.mean(np.abs(p - y[500:]))  # noqa: E731
+    assert error(after_auto) < error(after_seed)
+
+
+def test_the_switch_keeps_what_the_user_set():
+    x, y = noisy_stream(700, seed=6)
+    net = NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, regime_samples=300,
+                        forgetting=0.99, min_samples_split=7)  # fmt: skip
+    learn(net, x, y)
+    tree = net.tree
+    assert net.regime_in_use == "noisy"
+    assert tree.model.forgetting == 0.99 and tree.min_samples_split == 7
+    assert tree.shrinkage is not None and tree.auto_prior
+
+
+def test_a_fixed_shrinkage_keeps_its_prior():
+    """The automatic prior is 1 / the chosen lambda: with the user's fixed lambda the noisy
+    regime leaves the prior alone instead of failing."""
+    x, y = noisy_stream(700, seed=7)
+    net = NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, regime_samples=300,
+                        shrinkage=0.3)  # fmt: skip
+    learn(net, x, y)
+    assert net.regime_in_use == "noisy" and not net.tree.auto_prior
+    assert net.tree.model.prior_variance == 100.0 and net.tree.min_samples_split == 4
+
+
+def test_regime_noisy_is_passing_noisy():
+    x, y = noisy_stream(1500, seed=8)
+    box = {"low": np.zeros(10), "high": np.ones(10), "n_outputs": 1}
+    noisy = NestedNetwork(**box, regime="noisy")
+    preset = NestedNetwork(**box, **NOISY)
+    assert np.array_equal(learn(noisy, x, y), learn(preset, x, y))
+    assert noisy.regime_in_use == "noisy" and noisy.tree.noise_floor is None
+    assert preset.events == noisy.events
+
+
+def test_everything_set_leaves_nothing_to_watch():
+    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=2, **NOISY)
+    assert net.tree.noise_floor is None and net.regime_in_use == "seed"
+
+
+def test_the_regime_survives_pickling():
+    x, y = noisy_stream(800, seed=9)
+    net = NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, regime_samples=400)
+    learn(net, x[:600], y[:600])
+    copy = pickle.loads(pickle.dumps(net))
+    assert copy.regime_in_use == "noisy"
+    assert np.array_equal(learn(copy, x[600:], y[600:]), learn(net, x[600:], y[600:]))
+
+
+def test_feed_forward_nodes_keep_the_seed():
+    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=2, node_model="ff")
+    assert net.tree.noise_floor is None and net.regime_in_use == "seed"
+    with pytest.raises(ValueError, match='regime="noisy" needs linear nodes'):
+        _ = NestedNetwork(low=LOW, high=HIGH, n_outputs=2, node_model="ff", regime="noisy").tree
+
+
+@pytest.mark.parametrize(
+    ("hyperparameters", "message"),
+    [
+        ({"regime": "clean"}, "regime must be one of"),
+        ({"regime_samples": 0}, "regime_samples must be an integer >= 1"),
+    ],
+)
+def test_bad_regime_settings_are_named(hyperparameters, message):
+    with pytest.raises(ValueError, match=message):
+        _ = NestedNetwork(low=LOW, high=HIGH, n_outputs=2, **hyperparameters).tree
