@@ -219,8 +219,8 @@ def ten_inputs(**hyperparameters):
 
 def test_auto_shrinkage_lowers_the_error_on_noisy_outputs():
     x, y = noisy_stream(8000, 0)
-    seed_like = prequential_mae(ten_inputs(min_samples_split=4), x, y, start=4000)
-    net = ten_inputs(min_samples_split=4, shrinkage="auto")
+    seed_like = prequential_mae(ten_inputs(min_samples_split=4, regime="seed"), x, y, start=4000)
+    net = ten_inputs(min_samples_split=4, shrinkage="auto", regime="seed")
     shrunk = prequential_mae(net, x, y, start=4000)
     assert shrunk < 0.95 * seed_like
     assert net.stats()["shrinkage"] > 0  # it chose to shrink
@@ -258,9 +258,10 @@ def test_auto_prior_follows_the_chosen_shrinkage():
     assert tree.model.prior_variance < PRIOR_BOUNDS[1]  # noisy outputs: a stronger prior
 
 
-def test_the_default_is_the_seeds_deepest_node_prediction():
+def test_the_default_shrinkage_is_the_seeds_deepest_node_prediction():
+    """``shrinkage=0`` (its default; ``regime="seed"`` keeps it on these noisy outputs)."""
     x, y = noisy_stream(3000, 4)
-    net = ten_inputs(min_samples_split=4)
+    net = ten_inputs(min_samples_split=4, regime="seed")
     prequential_mae(net, x, y)
     tree = net.tree
     assert tree.shrinkage is None and net.stats()["shrinkage"] == 0.0
@@ -336,4 +337,6 @@ def test_a_tree_refuses_the_automatic_parts_without_a_shrinkage(auto_prior, root
             shrinkage=None,
             auto_prior=auto_prior,
             root_chop=root_chop,
+            noise_floor=None,
+            noisy=None,
         )
