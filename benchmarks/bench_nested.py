@@ -11,7 +11,9 @@ Prints, in one run (budgets from DESIGN.md section 9 and issue 13, on one core):
 - the Kohonen net's learn_one, compiled / numpy reference (budget >= 3);
 - the compiled core's first-call cost in a fresh process, with an empty numba cache and
   with the cache written by the first;
-- learn cost with 10^5 samples stored / with 10^3 stored, same stream (budget <= 1.3);
+- learn cost with 10^5 samples stored / with 10^3 stored, same stream (budget <= 1.3), with
+  the defaults, with ``regime="seed"`` and with splits off (storage alone: the cap also
+  changes how far a tree grows, since a split needs its subspace's stored samples);
 - CPU of the nested feed-forward network / the nested linear one on the same stream
   (the seed paper claims ~60x over its first 500 trials).
 
@@ -97,7 +99,7 @@ def rates(
         f"{kind:>12} {core:>8}{label}: learn_one/s {learn_rate:9,.0f}   "
         f"predict_one/s {predict_rate:9,.0f}   "
         f"(nodes {stats['n_nodes']:.0f}, deepest {stats['max_depth_reached']:.0f}, "
-        f"chops {stats['n_chops']:.0f})"
+        f"chops {stats['n_chops']:.0f}, regime {net.regime_in_use})"
     )
     return learn_rate, predict_rate
 
@@ -233,6 +235,9 @@ def main() -> None:
     print("Learn cost by samples stored, growing tree (deeper paths with more samples):")
     ratio = storage_ratio(fill, measure)
     print(f"learn cost 10^5 stored / 10^3 stored: {ratio:.2f}")
+    print('Same, regime="seed" (the uniform stream decides "noisy": the cap changes that tree more):')
+    ratio = storage_ratio(fill, measure, regime="seed")
+    print(f"learn cost 10^5 stored / 10^3 stored, seed regime: {ratio:.2f}")
     print("Same, splits off (one node): the cost of storage alone:")
     ratio = storage_ratio(fill, measure, split_threshold=float("inf"))
     print(f"learn cost 10^5 stored / 10^3 stored, storage alone: {ratio:.2f}")
