@@ -235,7 +235,7 @@ def main() -> None:
     print("Learn cost by samples stored, growing tree (deeper paths with more samples):")
     ratio = storage_ratio(fill, measure)
     print(f"learn cost 10^5 stored / 10^3 stored: {ratio:.2f}")
-    print('Same, regime="seed" (the uniform stream decides "noisy": the cap changes that tree more):')
+    print('Same, regime="seed" (this stream decides "noisy", whose tree the cap changes more):')
     ratio = storage_ratio(fill, measure, regime="seed")
     print(f"learn cost 10^5 stored / 10^3 stored, seed regime: {ratio:.2f}")
     print("Same, splits off (one node): the cost of storage alone:")

@@ -41,9 +41,10 @@ N_SCALARS = 5
 # Status bits of the learn kernel (negative: bad input, nothing changed).
 CLIPPED, ALARM, SPLIT_CHECK, QUORUM, STOPPED_PAYING = 1, 2, 4, 8, 16
 BAD_X, BAD_Y = -1, -2
-# ``ints`` = [n, o, D, cells, min_samples_split, has_detector,
+# ``ints`` = [n, o, D, cells, min_samples_split as built (no kernel reads it: a subspace's
+#             split need is in nodes[:, NEEDED]), has_detector,
 #             spread (cells entries), shifts (D + 1 entries)].
-HEADER, MIN_SPLIT = 6, 4
+HEADER = 6
 
 
 def supported(n_inputs: int, max_depth: int) -> bool:
@@ -652,7 +653,6 @@ class CompiledTree(NestedTree):
             root_chop=root_chop,
         )
         self._min_split = self.min_samples_split
-        self._ints[MIN_SPLIT] = self.min_samples_split
         np.minimum(self._nodes[:, NEEDED], self.min_samples_split, out=self._nodes[:, NEEDED])
         scalars = 3 * self.n_inputs
         self._floats[scalars + FORGETTING] = self.model.forgetting

@@ -200,10 +200,11 @@ def test_compiled_core_chops_to_the_root_as_the_reference():
 
 def test_compiled_core_switches_regime_as_the_reference():
     """``regime="auto"`` switching to the noisy settings mid-stream (10 inputs, noise 1):
-    both cores switch at the same sample and stay the same learner."""
+    both cores switch at the same sample and stay the same learner, through the chop back
+    to the root that the noisy settings arm (the global change at sample 8,000)."""
     from tests.learners.test_shrinkage import noisy_stream
 
-    x, y = noisy_stream(2500, seed=4)
+    x, y = noisy_stream(9000, 1, change=8000)
     nets = [
         NestedNetwork(
             low=np.zeros(10), high=np.ones(10), n_outputs=1, core=core, regime_samples=700
@@ -217,6 +218,7 @@ def test_compiled_core_switches_regime_as_the_reference():
             net.learn_one(xi, yi)
     assert [net.stats()["regime_decided_at"] for net in nets] == [700, 700]
     assert nets[0].stats()["n_splits"] > 0
+    assert [event["depth"] for event in nets[1].events] == [0]
     assert_same_tree(*nets, TOLERANCE_FORGETTING)
 
 

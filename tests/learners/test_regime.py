@@ -75,6 +75,98 @@ def test_a_node_counts_only_from_its_visits_on_and_forget_restarts_it():
     assert floor.decided_at == time and not floor.watching
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(  # segments: (nodes on the path, error / the margin's level, samples)
+        st.tuples(
+            st.sampled_from([(0,), (0, 1), (0, 2), (0, 1, 3)]), st.floats(0, 3), st.integers(1, 300)
+        ),
+        min_size=1,
+        max_size=6,
+    ),
+    st.sampled_from([1e-3, 0.05]),
+)
+def test_the_floor_decides_as_its_rule_on_long_segments(segments, threshold):
+    """Errors near the margin's level, held for hundreds of visits: the level, the
+    fading over ``MEMORY`` visits and the visit count all decide the outcome."""
+    level = MARGIN * threshold
+    paths = [
+        [(n, factor * level) for n in nodes] for nodes, factor, k in segments for _ in range(k)
+    ]
+    samples = len(paths) + 1  # never "noisy": the seed decision alone is checked
+    floor = NoiseFloor(samples)
+    for time, path in enumerate(paths, start=1):
+        if (
+            floor.observe([n for n, _ in path], [e for _, e in path], threshold, time)
+            != "undecided"
+        ):
+            break
+    assert (floor.decision, floor.decided_at) == reference_decision(paths, threshold, samples)
+
+
+def test_the_level_is_margin_times_the_threshold():
+    for factor, expected in ((0.9, ("seed", VISITS)), (1.1, ("noisy", 400))):
+        floor = NoiseFloor(400)
+        for time in range(1, 401):
+            if floor.observe([0], [factor * MARGIN * 0.01], 0.01, time) != "undecided":
+                break
+        assert (floor.decision, floor.decided_at) == expected
+
+
+def test_old_errors_fade_over_memory_visits():
+    """After 1,000 visits at 100 x the level, zero errors bring the mean below it within
+    log(100) / -log(1 - 1 / MEMORY) visits (919), not the 99,000 a plain mean needs."""
+    floor, level = NoiseFloor(10**6), MARGIN * 0.01
+    for time in range(1, 1001):
+        floor.observe([0], [100 * level], 0.01, time)
+    time = 1000
+    while floor.watching and time < 5000:
+        time += 1
+        floor.observe([0], [0.0], 0.01, time)
+    assert floor.decision == "seed"
+    assert 1000 + 900 < floor.decided_at <= 1000 + 920
+
+
+@pytest.mark.parametrize("core", ["compiled", "numpy"])
+def test_the_floor_sees_prequential_errors_and_counts_a_reused_id_afresh(core):
+    """The floor gets each path's squared errors from before the sample is learned, and
+    counts a node's visits from its creation: a chop frees ids that new subspaces reuse,
+    and a reused id must not carry the chopped node's visits over."""
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0, 1, (1400, 2))
+    y = (np.sin(6 * x[:, 0]) + x[:, 1] + 0.3 * rng.normal(size=1400))[:, None]
+    net = NestedNetwork(low=np.zeros(2), high=np.ones(2), n_outputs=1, core=core,
+                        regime_samples=10**6)  # fmt: skip
+    tree = net.tree
+    floor = tree.noise_floor
+    created, seen = {0: 0}, []  # node -> the sample it was (re)created at; (time, path)
+    new_node, observe = tree._new_node, floor.observe
+
+    def spy_new_node(*args):
+        node = new_node(*args)
+        created[node] = tree.time
+        return node
+
+    def spy_observe(nodes, errors, threshold, time):
+        seen.append((time, list(nodes), list(errors)))
+        return observe(nodes, errors, threshold, time)
+
+    tree._new_node, floor.observe = spy_new_node, spy_observe
+    for i, (xi, yi) in enumerate(zip(x, y, strict=True)):
+        if i == 700:
+            assert net.stats()["n_nodes"] > 5
+            tree.chop(0, tree.time)
+            freed = set(tree._free)
+        expected = tree.path_errors(xi, yi)
+        net.learn_one(xi, yi)
+        assert (seen[-1][1], seen[-1][2]) == (expected[0], pytest.approx(expected[1], rel=1e-12))
+    assert {n for n, t in created.items() if t > 700} & freed  # ids reused
+    assert net.regime_in_use == "undecided"
+    for node in [0, *tree.subtree(0)]:
+        visits = sum(node in path for time, path, _ in seen if time > created[node])
+        assert floor._visits.get(node, 0) == visits, node
+
+
 def test_noise_floor_rejects_a_bad_sample_count():
     for bad in (0, -3, 2.5):
         with pytest.raises(ValueError, match="regime_samples"):
