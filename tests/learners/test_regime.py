@@ -167,6 +167,23 @@ def test_the_floor_sees_prequential_errors_and_counts_a_reused_id_afresh(core):
         assert floor._visits.get(node, 0) == visits, node
 
 
+def test_both_cores_watch_clipped_inputs_alike():
+    """Inputs outside the box are clipped before the floor sees their errors, on the
+    compiled core's own path too."""
+    rng = np.random.default_rng(12)
+    x = rng.uniform(-0.5, 1.5, (800, 2))
+    y = (np.sin(6 * x[:, 0]) + x[:, 1] + 0.3 * rng.normal(size=800))[:, None]
+    floors = []
+    for core in ("compiled", "numpy"):
+        net = NestedNetwork(low=np.zeros(2), high=np.ones(2), n_outputs=1, core=core,
+                            regime_samples=10**6)  # fmt: skip
+        learn(net, x, y)
+        assert net.regime_in_use == "undecided" and net.stats()["n_clipped"] > 0
+        floors.append(net.tree.noise_floor)
+    assert floors[0]._visits == floors[1]._visits
+    assert floors[0]._error == pytest.approx(floors[1]._error, rel=1e-9)
+
+
 def test_noise_floor_rejects_a_bad_sample_count():
     for bad in (0, -3, 2.5):
         with pytest.raises(ValueError, match="regime_samples"):
