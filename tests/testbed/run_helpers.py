@@ -116,15 +116,30 @@ def wait_for_cells(process: subprocess.Popen, out: Path, count: int, timeout: fl
     pytest.fail(f"fewer than {count} cells stored within {timeout} s")
 
 
+def _interruptible() -> None:
+    """In the child before exec: SIGINT back to its default. A job a non-interactive
+    shell starts in the background (``make test &``, ``nohup``) inherits SIGINT ignored,
+    and a program started so rightly keeps ignoring Ctrl-C; the run under test would
+    never see the SIGINT the tests send it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_run(suite_path: Path, out: Path, *options: str, env: dict | None = None, **popen):
     """``testbed run SUITE --out OUT --quiet --no-report OPTIONS`` in its own session (so
     its processes can be counted and killed together), with the repository root on
-    PYTHONPATH for the helper learners."""
+    PYTHONPATH for the helper learners, interruptible however pytest was started."""
     environment = {**os.environ, "PYTHONPATH": str(REPO_ROOT), **(env or {})}
+    also = popen.pop("preexec_fn", None)
+
+    def prepare() -> None:
+        _interruptible()
+        if also is not None:
+            also()
+
     return subprocess.Popen(
         [sys.executable, "-m", "testbed.cli", "run", str(suite_path), "--out", str(out),
          "--quiet", "--no-report", *options],
-        cwd=out.parent, env=environment, start_new_session=True,
+        cwd=out.parent, env=environment, start_new_session=True, preexec_fn=prepare,
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen,
     )  # fmt: skip
 
