@@ -6,12 +6,22 @@ import csv
 import dataclasses
 import math
 import shutil
+from collections import namedtuple
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import stats
 
 from reports import load_results, tables
-from reports.compare import build_comparison, difference_interval, pair_cells
+from reports.compare import (
+    MAIN_METRICS,
+    build_comparison,
+    difference_interval,
+    pair_cells,
+    paired_differences,
+)
 from testbed.cli import main
 from testbed.records import CellResult
 from tests.reports.synthetic_results import write_results
@@ -196,3 +206,120 @@ def test_a_real_ab_of_one_hyperparameter(tmp_path, capsys):
     expected = 1000 * (np.nanmean([t.e3 for t in b.trials[onset:]])
                        - np.nanmean([t.e3 for t in a.trials[onset:]]))  # fmt: skip
     assert float(mean_e3[0]["median_difference"]) == pytest.approx(expected, rel=1e-5)
+
+
+# -- paired_differences against a slow reference --------------------------------------------
+
+_Cell = namedtuple("_Cell", "scenario learner seed")
+#: Two time-to-event metrics (censored counts as +inf), two plain ones, one not compared.
+_METRICS = ("mean_e3", "t_rec_common", "t_rec_trials", "recovery_regret", "mean_e1")
+_KEYS = st.tuples(
+    st.sampled_from(["s1", "s2"]),
+    st.sampled_from(["l1", "l2"]),
+    st.integers(0, 4),
+    st.sampled_from(["", "d2", "d1"]),
+    st.sampled_from(_METRICS),
+)
+_RUN = st.dictionaries(_KEYS, st.tuples(st.integers(0, 4).map(float), st.booleans()), max_size=40)
+
+
+def _observations_of(run: dict) -> list[tables.Observation]:
+    return [tables.Observation(*key, value, censored) for key, (value, censored) in run.items()]
+
+
+def _coverage(n: int, k: int) -> float:
+    """Of [X_(k), X_(n+1-k)] for the median of n values."""
+    return float(1 - 2 * stats.binom.cdf(k - 1, n, 0.5))
+
+
+def reference_rows(run_a: dict, run_b: dict, pairs) -> list[tuple]:
+    """Per paired (scenario, learner) in the pairs' order, its whole-run metrics, then
+    each drift by name, metrics in MAIN_METRICS order: the seeds both runs observed, B - A
+    with censored = +inf (both censored: 0), its median and order-statistic interval."""
+    paired = {}
+    for cell, _ in pairs:
+        paired.setdefault((cell.scenario, cell.learner), set()).add(cell.seed)
+    rows = []
+    for (scenario, learner), seeds in paired.items():
+        groups = {
+            (drift, metric)
+            for (s, lr, seed, drift, metric) in run_a
+            if (s, lr) == (scenario, learner) and seed in seeds and metric in MAIN_METRICS
+        }
+        for drift, metric in sorted(
+            groups, key=lambda g: (g[0] != "", g[0], MAIN_METRICS.index(g[1]))
+        ):
+            tte = tables.METRICS[metric].time_to_event
+            both = [
+                (run_a[key], run_b[key])
+                for seed in sorted(seeds)
+                if (key := (scenario, learner, seed, drift, metric)) in run_a and key in run_b
+            ]
+            if not both:
+                continue
+            differences, values_a, values_b = [], [], []
+            for (a, censored_a), (b, censored_b) in both:
+                censored_a, censored_b = censored_a and tte, censored_b and tte
+                values_a.append(math.inf if censored_a else a)
+                values_b.append(math.inf if censored_b else b)
+                if censored_a and censored_b:
+                    differences.append(0.0)
+                else:
+                    differences.append(values_b[-1] - values_a[-1])
+            n = len(differences)
+            differences.sort()
+            with np.errstate(invalid="ignore"):
+                median = float(np.median(differences))
+            if n < 2:
+                interval = (math.nan, math.nan, math.nan)
+            else:
+                k = max([1] + [k for k in range(2, (n + 1) // 2 + 1) if _coverage(n, k) >= 0.95])
+                interval = (differences[k - 1], differences[n - k], _coverage(n, k))
+            rows.append(
+                (scenario, learner, drift, metric, n, float(np.median(values_a)),
+                 float(np.median(values_b)), median, *interval)
+            )  # fmt: skip
+    return rows
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    _RUN,
+    _RUN,
+    st.lists(
+        st.tuples(st.sampled_from(["s1", "s2"]), st.sampled_from(["l1", "l2"]), st.integers(0, 4)),
+        unique=True,
+        max_size=12,
+    ),
+)
+def test_paired_differences_equal_a_slow_reference(run_a, run_b, cells):
+    """Random runs with missing seeds on either side, censored and plain values, several
+    drifts and a metric that is not compared: every row, in order, as the reference."""
+    pairs = [(_Cell(*cell), _Cell(*cell)) for cell in cells]
+    rows = paired_differences(_observations_of(run_a), _observations_of(run_b), pairs)
+    got = [
+        (r.scenario, r.learner, r.drift, r.metric, r.n_pairs, r.a.median, r.b.median,
+         r.median_difference, r.ci_low, r.ci_high, r.coverage)
+        for r in rows
+    ]  # fmt: skip
+    expected = reference_rows(run_a, run_b, pairs)
+    assert [g[:5] for g in got] == [e[:5] for e in expected]
+    for g, e in zip(got, expected, strict=True):
+        np.testing.assert_allclose(g[5:], e[5:], rtol=1e-12)  # NaN equals NaN here
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 12), st.integers(0, 2**32 - 1))
+def test_b_lower_on_every_seed_is_a_negative_difference_everywhere(n, seed):
+    """B better than A on every paired seed: the median difference, both interval ends
+    and the sign all say B is lower, and the p-value is the smallest the pairs allow."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(1, 5, n)
+    b = a - rng.uniform(0.01, 1, n)
+    run_a = {("s", "l", i, "", "mean_e3"): (a[i], False) for i in range(n)}
+    run_b = {("s", "l", i, "", "mean_e3"): (b[i], False) for i in range(n)}
+    pairs = [(_Cell("s", "l", i), _Cell("s", "l", i)) for i in range(n)]
+    (row,) = paired_differences(_observations_of(run_a), _observations_of(run_b), pairs)
+    assert row.median_difference < 0 and row.ci_low <= row.median_difference <= row.ci_high < 0
+    assert row.b.median < row.a.median
+    assert row.p_value == pytest.approx(row.min_p)

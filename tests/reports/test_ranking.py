@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import stats
 
 from reports import load_results, tables
 from reports.ranking import (
@@ -189,3 +190,94 @@ def test_no_ranking_with_two_learners(tmp_path):
     )  # fmt: skip
     results = load_results(run)
     assert rank_learners(results, tables.all_observations(results)) is None
+
+
+def reference_ranks(row) -> list[float]:
+    """1 + the number of smaller scores + half the number of other equal ones."""
+    return [1 + sum(y < x for y in row) + (sum(y == x for y in row) - 1) / 2 for x in row]
+
+
+def reference_friedman(ranks: np.ndarray) -> float:
+    """Friedman's chi-square with the tie correction (Hollander & Wolfe)."""
+    n, k = ranks.shape
+    sums = ranks.sum(axis=0)
+    chi2 = 12.0 / (n * k * (k + 1)) * np.sum(sums**2) - 3.0 * n * (k + 1)
+    ties = sum(t**3 - t for row in ranks for t in np.unique(row, return_counts=True)[1])
+    return chi2 / (1.0 - ties / (n * k * (k * k - 1)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(3, 6), st.integers(3, 10), st.integers(0, 2**32 - 1))
+def test_ranks_and_friedman_equal_the_textbook_with_ties(k, n, seed):
+    rng = np.random.default_rng(seed)
+    scores = rng.integers(0, 3, (n, k)).astype(float)  # many ties
+    cases = [Case(f"s{i}", "", "mean_e3") for i in range(n)]
+    ranking = rank_scores(scores, [f"l{j}" for j in range(k)], cases)
+    expected = np.array([reference_ranks(row) for row in scores])
+    np.testing.assert_array_equal(ranking.ranks, expected)
+    np.testing.assert_allclose(ranking.mean_ranks, expected.mean(axis=0))
+    if np.all(expected == expected[:, :1]):
+        assert math.isnan(ranking.friedman_statistic) and math.isnan(ranking.friedman_p)
+    else:
+        statistic = reference_friedman(expected)
+        assert ranking.friedman_statistic == pytest.approx(statistic)
+        assert ranking.friedman_p == pytest.approx(stats.chi2.sf(statistic, k - 1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(3, 6),
+    st.integers(3, 10),
+    st.integers(0, 2**32 - 1),
+    st.data(),
+)
+def test_a_learner_better_in_every_case_ranks_better(k, n, seed, data):
+    """Lower scores in every case (ties elsewhere allowed): a better rank in every case and
+    a lower mean rank, whatever the other learners do."""
+    better = data.draw(st.integers(0, k - 1))
+    worse = data.draw(st.integers(0, k - 1).filter(lambda j: j != better))
+    rng = np.random.default_rng(seed)
+    scores = np.round(rng.normal(size=(n, k)), 1)
+    scores[:, worse] = scores[:, better] + rng.uniform(0.01, 2.0, n)
+    cases = [Case(f"s{i}", "", "mean_e3") for i in range(n)]
+    ranking = rank_scores(scores, [f"l{j}" for j in range(k)], cases)
+    assert np.all(ranking.ranks[:, better] < ranking.ranks[:, worse])
+    assert ranking.mean_ranks[better] < ranking.mean_ranks[worse]
+    order = list(np.argsort(ranking.mean_ranks, kind="stable"))
+    assert order.index(better) < order.index(worse)
+
+
+def reference_cliques(mean_ranks, cd) -> list[tuple[int, int]]:
+    """Every run (first, last) of the sorted mean ranks spanning < cd, not inside another."""
+    ordered = sorted(mean_ranks)
+    k = len(ordered)
+    runs = [(a, b) for a in range(k) for b in range(a + 1, k) if ordered[b] - ordered[a] < cd]
+    return [r for r in runs if not any(o != r and o[0] <= r[0] and r[1] <= o[1] for o in runs)]
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.integers(4, 24).map(lambda r: r / 4), min_size=2, max_size=8),
+    st.integers(1, 12).map(lambda c: c / 4),
+)
+def test_cliques_are_the_maximal_runs_within_cd(mean_ranks, cd):
+    """Quarter ranks, so spans land on CD exactly too (equal to CD is significant)."""
+    assert cliques(np.array(mean_ranks), cd) == reference_cliques(mean_ranks, cd)
+
+
+def test_ranking_needs_three_learners_and_three_cases_exactly():
+    def suite_of(n_learners, n_cases):
+        learners = [f"l{j}" for j in range(n_learners)]
+        table = {
+            (f"s{i}", "", "mean_e3"): {who: [float(j + i)] for j, who in enumerate(learners)}
+            for i in range(n_cases)
+        }
+        return _Suite([f"s{i}" for i in range(n_cases)], learners), _observations(table)
+
+    assert rank_learners(*suite_of(3, 3)) is not None
+    assert rank_learners(*suite_of(2, 3)) is None
+    assert rank_learners(*suite_of(3, 2)) is None
+    ranking = rank_learners(*suite_of(4, 5), alpha=0.1)
+    assert ranking.alpha == 0.1 and len(ranking.cases) == 5 and ranking.excluded == ()
+    assert ranking.critical_difference == nemenyi_critical_difference(4, 5, 0.1)
+    np.testing.assert_array_equal(ranking.mean_ranks, [1.0, 2.0, 3.0, 4.0])
