@@ -179,8 +179,9 @@ def paired_differences(
     )
     order = {name: k for k, name in enumerate(metric_names)}
     rows = []
-    for scenario, learner, drift, metric in sorted(
-        groups, key=lambda g: (list(seeds).index(g[:2]), g[2] != "", g[2], order[g[3]])
+    pair_order = list(seeds)
+    for scenario, learner, drift, metric in sorted(  # whole-run metrics (drift "") first
+        groups, key=lambda g: (pair_order.index(g[:2]), g[2], order[g[3]])
     ):
         both = [
             (index_a[key], index_b[key])

@@ -220,7 +220,9 @@ _KEYS = st.tuples(
     st.sampled_from(["", "d2", "d1"]),
     st.sampled_from(_METRICS),
 )
-_RUN = st.dictionaries(_KEYS, st.tuples(st.integers(0, 4).map(float), st.booleans()), max_size=40)
+#: (value, censored): small integers, so that ties and equal differences are common.
+_OBSERVED = st.tuples(st.integers(0, 4).map(float), st.booleans())
+_RUN = st.dictionaries(_KEYS, _OBSERVED, max_size=40)
 
 
 def _observations_of(run: dict) -> list[tables.Observation]:
@@ -282,9 +284,10 @@ def reference_rows(run_a: dict, run_b: dict, pairs) -> list[tuple]:
     return rows
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(
     _RUN,
+    st.lists(st.none() | _OBSERVED, min_size=40, max_size=40),
     _RUN,
     st.lists(
         st.tuples(st.sampled_from(["s1", "s2"]), st.sampled_from(["l1", "l2"]), st.integers(0, 4)),
@@ -292,9 +295,12 @@ def reference_rows(run_a: dict, run_b: dict, pairs) -> list[tuple]:
         max_size=12,
     ),
 )
-def test_paired_differences_equal_a_slow_reference(run_a, run_b, cells):
+def test_paired_differences_equal_a_slow_reference(run_a, shared, more_b, cells):
     """Random runs with missing seeds on either side, censored and plain values, several
-    drifts and a metric that is not compared: every row, in order, as the reference."""
+    drifts and a metric that is not compared: every row, in order, as the reference. B
+    observes some of A's keys (its own value and censoring) and keys of its own."""
+    shared_b = {key: seen for key, seen in zip(run_a, shared, strict=False) if seen}
+    run_b = {**more_b, **shared_b}
     pairs = [(_Cell(*cell), _Cell(*cell)) for cell in cells]
     rows = paired_differences(_observations_of(run_a), _observations_of(run_b), pairs)
     got = [
