@@ -213,16 +213,16 @@ def test_a_real_ab_of_one_hyperparameter(tmp_path, capsys):
 _Cell = namedtuple("_Cell", "scenario learner seed")
 #: Two time-to-event metrics (censored counts as +inf), two plain ones, one not compared.
 _METRICS = ("mean_e3", "t_rec_common", "t_rec_trials", "recovery_regret", "mean_e1")
-_KEYS = st.tuples(
+_KEYS = st.tuples(  # 120 keys, about half of them observed: groups of several seeds
     st.sampled_from(["s1", "s2"]),
     st.sampled_from(["l1", "l2"]),
-    st.integers(0, 4),
-    st.sampled_from(["", "d2", "d1"]),
+    st.integers(0, 2),
+    st.sampled_from(["d1", ""]),
     st.sampled_from(_METRICS),
 )
 #: (value, censored): small integers, so that ties and equal differences are common.
 _OBSERVED = st.tuples(st.integers(0, 4).map(float), st.booleans())
-_RUN = st.dictionaries(_KEYS, _OBSERVED, max_size=40)
+_RUN = st.dictionaries(_KEYS, _OBSERVED, min_size=20, max_size=80)
 
 
 def _observations_of(run: dict) -> list[tables.Observation]:
@@ -287,11 +287,12 @@ def reference_rows(run_a: dict, run_b: dict, pairs) -> list[tuple]:
 @settings(max_examples=150, deadline=None)
 @given(
     _RUN,
-    st.lists(st.none() | _OBSERVED, min_size=40, max_size=40),
+    st.lists(st.none() | _OBSERVED, min_size=80, max_size=80),
     _RUN,
     st.lists(
-        st.tuples(st.sampled_from(["s1", "s2"]), st.sampled_from(["l1", "l2"]), st.integers(0, 4)),
+        st.tuples(st.sampled_from(["s1", "s2"]), st.sampled_from(["l1", "l2"]), st.integers(0, 2)),
         unique=True,
+        min_size=4,
         max_size=12,
     ),
 )
