@@ -179,6 +179,14 @@ def test_the_streams_exercise_chops_evictions_and_deep_trees():
     assert stats["n_clipped"] > 0
 
 
+def learn_side_by_side(nets, x, y, tolerance=TOLERANCE_FORGETTING) -> None:
+    """Each sample predicted by both networks (asserted equal), then learned by both."""
+    for xi, yi in zip(x, y, strict=True):
+        assert close(*[net.predict_one(xi) for net in nets], tolerance)
+        for net in nets:
+            net.learn_one(xi, yi)
+
+
 def test_compiled_core_chops_to_the_root_as_the_reference():
     """The noisy preset on a global change in 10 inputs (tests/learners/test_shrinkage.py):
     the chop back to the root, the automatic prior and the shrunk predictions agree."""
@@ -189,11 +197,7 @@ def test_compiled_core_chops_to_the_root_as_the_reference():
         NestedNetwork(low=np.zeros(10), high=np.ones(10), n_outputs=1, core=core, **NOISY)
         for core in ("compiled", "numpy")
     ]
-    for xi, yi in zip(x, y, strict=True):
-        predictions = [net.predict_one(xi) for net in nets]
-        assert close(*predictions, TOLERANCE_FORGETTING)
-        for net in nets:
-            net.learn_one(xi, yi)
+    learn_side_by_side(nets, x, y)
     assert [event["depth"] for event in nets[1].events] == [0]
     assert_same_tree(*nets, TOLERANCE_FORGETTING)
 
@@ -211,11 +215,7 @@ def test_compiled_core_switches_regime_as_the_reference():
         )
         for core in ("compiled", "numpy")
     ]
-    for xi, yi in zip(x, y, strict=True):
-        predictions = [net.predict_one(xi) for net in nets]
-        assert close(*predictions, TOLERANCE_FORGETTING)
-        for net in nets:
-            net.learn_one(xi, yi)
+    learn_side_by_side(nets, x, y)
     assert [net.stats()["regime_decided_at"] for net in nets] == [700, 700]
     assert nets[0].stats()["n_splits"] > 0
     assert [event["depth"] for event in nets[1].events] == [0]

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from learners.nested import NOISY, NestedNetwork
 from learners.regime import MARGIN, MEMORY, VISITS, NoiseFloor
 from tests.learners.test_nested_learning import correlated_inputs, smooth
-from tests.learners.test_shrinkage import noisy_stream
+from tests.learners.test_shrinkage import noisy_stream, small_tree
 
 LOW, HIGH = -np.ones(5), np.ones(5)
 
@@ -303,26 +303,6 @@ def test_bad_regime_settings_are_named(hyperparameters, message):
 
 
 def test_a_tree_needs_the_floor_and_the_noisy_settings_together():
-    from learners.nested_tree import NestedTree
-    from learners.node_models import LinearNodes
-
     for floor, noisy in [(NoiseFloor(), None), (None, {"min_samples_split": 4})]:
         with pytest.raises(ValueError, match="noise_floor and noisy come together"):
-            NestedTree(
-                np.zeros(2),
-                np.ones(2),
-                1,
-                model=LinearNodes(2, 1),
-                detectors=None,
-                max_depth=3,
-                split_threshold=None,
-                split_threshold_relative=1e-3,
-                min_samples_split=6,
-                max_samples=100,
-                max_train=100,
-                shrinkage=None,
-                auto_prior=False,
-                root_chop=False,
-                noise_floor=floor,
-                noisy=noisy,
-            )
+            small_tree(noise_floor=floor, noisy=noisy)

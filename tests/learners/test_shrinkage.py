@@ -319,24 +319,18 @@ def test_a_chop_to_the_root_forgets_the_losses_of_the_tree_that_is_gone(core):
     assert not shrinkage.losses.any() and not shrinkage.subtree_stopped_paying()
 
 
+def small_tree(**settings) -> NestedTree:
+    """A 2-D, one-output ``NestedTree`` with no detector, shrinkage or regime, but for
+    ``settings``."""
+    defaults = dict(
+        model=LinearNodes(2, 1), detectors=None, max_depth=3, split_threshold=None,
+        split_threshold_relative=1e-3, min_samples_split=6, max_samples=100, max_train=100,
+        shrinkage=None, auto_prior=False, root_chop=False, noise_floor=None, noisy=None,
+    )  # fmt: skip
+    return NestedTree(np.zeros(2), np.ones(2), 1, **{**defaults, **settings})
+
+
 @pytest.mark.parametrize(("auto_prior", "root_chop"), [(True, False), (False, True)])
 def test_a_tree_refuses_the_automatic_parts_without_a_shrinkage(auto_prior, root_chop):
     with pytest.raises(ValueError, match="need a shrinkage"):
-        NestedTree(
-            np.zeros(2),
-            np.ones(2),
-            1,
-            model=LinearNodes(2, 1),
-            detectors=None,
-            max_depth=3,
-            split_threshold=None,
-            split_threshold_relative=1e-3,
-            min_samples_split=6,
-            max_samples=100,
-            max_train=100,
-            shrinkage=None,
-            auto_prior=auto_prior,
-            root_chop=root_chop,
-            noise_floor=None,
-            noisy=None,
-        )
+        small_tree(auto_prior=auto_prior, root_chop=root_chop)
