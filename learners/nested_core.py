@@ -644,14 +644,9 @@ class CompiledTree(NestedTree):
     def learn(self, x: np.ndarray, y: np.ndarray) -> None:
         self.learn_raw(x, y)
 
-    def retune(self, *, min_samples_split, forgetting, shrinkage, auto_prior, root_chop):
-        super().retune(
-            min_samples_split=min_samples_split,
-            forgetting=forgetting,
-            shrinkage=shrinkage,
-            auto_prior=auto_prior,
-            root_chop=root_chop,
-        )
+    def retune(self, **settings) -> None:
+        """``NestedTree.retune``, then the kernels' copies of what it changed."""
+        super().retune(**settings)
         self._min_split = self.min_samples_split
         np.minimum(self._nodes[:, NEEDED], self.min_samples_split, out=self._nodes[:, NEEDED])
         scalars = 3 * self.n_inputs
