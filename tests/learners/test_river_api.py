@@ -19,12 +19,27 @@ import pytest
 river = pytest.importorskip("river")
 pytest.importorskip("sklearn")  # check_estimator loads its multi-target data from scikit-learn
 
-from river import checks, compose, datasets, preprocessing, stream  # noqa: E402
+from river import (  # noqa: E402
+    checks,
+    compose,
+    datasets,
+    dummy,
+    evaluate,
+    metrics,
+    preprocessing,
+    stream,
+)
+from river import stats as river_stats  # noqa: E402
 
 import learners  # noqa: E402
 from learners.kohonen import KohonenNet  # noqa: E402
 from learners.registry import hyperparameter_defaults  # noqa: E402
-from learners.river_api import LearnerMultiTargetRegressor, LearnerRegressor  # noqa: E402
+from learners.river_api import (  # noqa: E402
+    OUTSIDE_BLOCK,
+    LearnerMultiTargetRegressor,
+    LearnerRegressor,
+    box_from_samples,
+)
 
 #: Cheaper hyperparameters for learners whose defaults make River's ~15 passes over its
 #: streams slow (the checks test the wrapper's conventions, not accuracy).
@@ -83,6 +98,8 @@ def multi_target_setup() -> tuple[list, dict, dict]:
 #: River's checks also feed datasets other than the one the features name: the misspelt-name
 #: warning is expected there.
 OTHER_DATASETS = pytest.mark.filterwarnings("ignore:features .* are missing:UserWarning")
+#: The same for a box fixed by a warm-up of a few samples of one of its datasets.
+OUTSIDE = pytest.mark.filterwarnings("ignore:.* lie outside the box:UserWarning")
 
 
 @OTHER_DATASETS
@@ -101,6 +118,17 @@ def test_river_check_estimator_passes_on_the_multi_target_wrapper(name):
         name, features, low, high, seed=3, hyperparameters=CHEAP.get(name)
     )
     checks.check_estimator(model)
+
+
+@OTHER_DATASETS
+@OUTSIDE
+@pytest.mark.parametrize("name", ["kohonen", "nested"])
+@pytest.mark.parametrize("cls", [LearnerRegressor, LearnerMultiTargetRegressor])
+def test_river_check_estimator_passes_on_the_wrappers_without_a_box(cls, name):
+    """A warm-up of 10 samples, so the learner is built within every check stream (the
+    shortest, Linnerud, has 20) and the checks reach it, not only the warm-up's mean."""
+    features = (regression_setup if cls is LearnerRegressor else multi_target_setup)()[0]
+    checks.check_estimator(cls(name, features, seed=3, warm_up=10))
 
 
 def test_the_registry_learners_are_all_covered():
@@ -424,3 +452,197 @@ def test_the_unit_test_parameters_make_a_working_estimator(cls):
         target = 1.0 if cls is LearnerRegressor else {"u": 1.0}
         model.learn_one({"a": 0.5, "b": 0.5}, target)
         assert model.n_learned == 1 and model.stats()["n_learned"] == 1.0
+
+
+# ----------------------------------------------------------------- the box: warnings, warm-up
+
+
+def outside_warnings(caught) -> list[str]:
+    return [str(w.message) for w in caught if "outside the box" in str(w.message)]
+
+
+def test_a_wrong_box_warns_once_naming_the_share_the_features_and_the_fix():
+    """Issue 32, 7: TrumpApproval in a [0, 1] box is clipped whole, and said so once."""
+    rows = list(datasets.TrumpApproval().take(350))
+    features = list(rows[0][0])
+    model = LearnerRegressor("nested", features, [0.0] * 6, [1.0] * 6)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for k, (x, y) in enumerate(rows):
+            model.predict_one(x)
+            model.learn_one(x, y)
+            if k == OUTSIDE_BLOCK - 2:
+                assert not outside_warnings(caught)  # a whole block is counted first
+    (message,) = outside_warnings(caught)
+    assert re.fullmatch(
+        r"100 of the last 100 samples learned \(100%\) lie outside the box low/high in "
+        r"features 'ordinal_date' \(100%\), 'gallup' \(100%\), 'ipsos' \(100%\), "
+        r"'morning_consult' \(100%\), 'rasmussen' \(100%\) and 1 more; .* To fix: give low "
+        r"and high that contain the data \(box_from_samples in learners.river_api computes "
+        r"them from samples\), or leave both out .*\(said once\)",
+        message,
+    ), message
+    assert [w.filename for w in caught if "outside" in str(w.message)] == [__file__]
+    assert model.n_outside_box == 350 == model.stats()["n_clipped"]
+
+
+def test_the_right_box_gives_no_warning_and_box_from_samples_finds_it():
+    rows = list(datasets.TrumpApproval())
+    features = list(rows[0][0])
+    low, high = box_from_samples(rows, features)
+    data = np.array([[x[f] for f in features] for x, _ in rows])
+    span = data.max(axis=0) - data.min(axis=0)
+    np.testing.assert_allclose(list(low.values()), data.min(axis=0) - 0.1 * span)
+    np.testing.assert_allclose(list(high.values()), data.max(axis=0) + 0.1 * span)
+    model = LearnerRegressor("nested", features, low, high)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mae = evaluate.progressive_val_score(rows, model, metrics.MAE()).get()
+    assert model.n_outside_box == 0 == model.stats()["n_clipped"]
+    wrong = LearnerRegressor("nested", features, [0.0] * 6, [1.0] * 6)
+    with pytest.warns(UserWarning, match="outside the box"):
+        wrong_mae = evaluate.progressive_val_score(rows, wrong, metrics.MAE()).get()
+    assert mae < wrong_mae / 2  # what the warning is about (0.47 against 1.57 when written)
+
+
+@pytest.mark.parametrize(("outside", "warns"), [(9, False), (10, True)])
+@pytest.mark.parametrize("late", [False, True])
+def test_the_warning_takes_10_percent_of_a_block_early_or_late(outside, warns, late):
+    """Blocks of 100 learned samples: 10 outside the box in one warns, 9 do not; a block
+    after a clean one counts alone (a late drift out of the box is caught too)."""
+    model = LearnerRegressor(Recorder, ["a", "b"], [0, 0], [1, 1])
+    samples = [{"a": 0.5, "b": 0.5}] * (OUTSIDE_BLOCK if late else 0)
+    samples += [{"a": 0.5, "b": 2.0 if k < outside else 0.5} for k in range(OUTSIDE_BLOCK)]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for x in samples:
+            model.learn_one(x, 1.0)
+    assert len(outside_warnings(caught)) == warns
+    assert model.n_outside_box == outside
+    if warns:
+        assert (
+            f"{outside} of the last 100 samples learned ({outside}%)" in caught[0].message.args[0]
+        )
+        assert "features 'b' (10%);" in caught[0].message.args[0]
+
+
+def test_missing_features_are_never_outside_the_box():
+    model = LearnerRegressor(Recorder, ["a", "b"], [0, 0], [1, 1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for _ in range(2 * OUTSIDE_BLOCK):
+            model.learn_one({"a": 0.5, "b": None}, 1.0)
+    assert model.n_outside_box == 0
+
+
+def test_without_a_box_the_warm_up_fixes_it_and_the_learner_learns_the_kept_samples():
+    model = LearnerRegressor(Recorder, ["a", "b", "c", "d"], warm_up=3, margin=0.5)
+    samples = [({"a": 1.0, "b": 5.0}, 1.0), ({"a": 3.0, "b": 5.0}, 2.0), ({"a": 2.0}, 6.0)]
+    assert model.predict_one({"a": 1.0}) == 0.0  # River's default before learning
+    for k, (x, y) in enumerate(samples[:2]):
+        model.learn_one(x, y)
+        assert model.box is None and model.stats() == {} and model._learner is None
+        assert model.predict_one({"a": 1.0}) == np.mean([y for _, y in samples[: k + 1]])
+    model.learn_one(*samples[2])
+    low, high = model.box
+    # a: range [1, 3] +- 0.5 * 2; b: constant 5 +- 0.5 * 5; c, d: never seen, [-1, 1]
+    assert low == {"a": 0.0, "b": 2.5, "c": -1.0, "d": -1.0}
+    assert high == {"a": 4.0, "b": 7.5, "c": 1.0, "d": 1.0}
+    assert (low, high) == box_from_samples(samples, ["a", "b", "c", "d"], margin=0.5)
+    learner = model._learner
+    np.testing.assert_array_equal(learner.low, [0.0, 2.5, -1.0, -1.0])
+    seen = np.array([x for x, _ in learner.seen])  # kept samples, in order, missing: centre
+    np.testing.assert_array_equal(seen, [[1, 5, 0, 0], [3, 5, 0, 0], [2, 5, 0, 0]])
+    assert [float(y[0]) for _, y in learner.seen] == [1.0, 2.0, 6.0]
+    assert model.predict_one({"a": 1.0, "b": 2.0}) == 3.0  # the learner's now: 1 + 2
+    model.learn_one({"a": 10.0}, 0.0)
+    assert len(learner.seen) == 4 and model.n_learned == 4 and model.n_outside_box == 1
+    assert model.clone().box is None  # a clone starts its own warm-up
+
+
+def test_the_box_less_wrapper_is_the_wrapper_with_the_warm_ups_box():
+    """Differential: after the warm-up, the box-less nested network predicts exactly what
+    one given box_from_samples(first warm_up samples) predicts on the same stream, and it
+    learns: its MAE is well under that of the running mean."""
+    rows = list(datasets.synth.Friedman(seed=1).take(600))
+    box = box_from_samples(rows[:100], range(10))
+    boxless = LearnerRegressor("nested", range(10))
+    boxed = LearnerRegressor("nested", range(10), *box)
+    for x, y in rows[:100]:
+        boxed.learn_one(x, y)
+        boxless.learn_one(x, y)
+    assert boxless.box == box
+    for x, y in rows[100:]:
+        assert boxless.predict_one(x) == boxed.predict_one(x)
+        boxless.learn_one(x, y)
+        boxed.learn_one(x, y)
+    mae = evaluate.progressive_val_score(rows, LearnerRegressor("nested", range(10)), metrics.MAE())
+    mean = dummy.StatisticRegressor(river_stats.Mean())
+    mean_mae = evaluate.progressive_val_score(rows, mean, metrics.MAE())
+    assert mae.get() < 0.7 * mean_mae.get()
+
+
+def test_the_multi_target_warm_up_predicts_each_targets_mean():
+    model = LearnerMultiTargetRegressor("kohonen", ["a"], warm_up=2)
+    model.learn_one({"a": 0.0}, {"u": 1.0, "v": -1.0})
+    assert model.predict_one({"a": 0.0}) == {"u": 1.0, "v": -1.0}
+    model.learn_one({"a": 1.0}, {"v": 3.0, "u": 2.0})
+    assert model.box == ({"a": -0.1}, {"a": 1.1}) and model._learner is not None
+    assert list(model.predict_one({"a": 0.5})) == ["u", "v"]
+
+
+@pytest.mark.parametrize(
+    ("arguments", "error", "message"),
+    [
+        ({"low": [0, 0]}, ValueError, r"give both low and high, or neither"),
+        ({"high": [1, 1]}, ValueError, r"give both low and high, or neither"),
+        ({"warm_up": 0}, ValueError, r"warm_up must be a whole number of samples >= 1, got 0"),
+        ({"warm_up": True}, ValueError, r"warm_up must be a whole number"),
+        ({"warm_up": 2.5}, ValueError, r"warm_up must be a whole number"),
+        ({"margin": 0.0}, ValueError, r"margin must be finite and > 0"),
+        ({"margin": float("nan")}, ValueError, r"margin must be finite and > 0"),
+        ({"margin": "0.1"}, TypeError, r"margin must be a number, got '0.1'"),
+    ],
+)
+def test_bad_warm_up_settings_name_the_problem(arguments, error, message):
+    with pytest.raises(error, match=r"^" + message):
+        LearnerRegressor("kohonen", ["a", "b"], **arguments)
+
+
+def test_box_from_samples_takes_dicts_or_pairs_and_rejects_what_is_no_box():
+    xs = [{"a": 1.0, "b": 2.0}, {"a": 3.0}]
+    assert box_from_samples(xs, ["a", "b"]) == box_from_samples([(x, 0.0) for x in xs], ["a", "b"])
+    assert box_from_samples(xs, ["a", "b"], margin=1.0) == (
+        {"a": -1.0, "b": 0.0},
+        {"a": 5.0, "b": 4.0},
+    )
+    with pytest.raises(ValueError, match="samples is empty"):
+        box_from_samples([], ["a"])
+    with pytest.raises(ValueError, match=r"^feature 'a' is not a number: 'x'"):
+        box_from_samples([{"a": "x"}], ["a"])
+    with pytest.raises(ValueError, match=r"^margin must be finite and > 0"):
+        box_from_samples(xs, ["a"], margin=-1)
+
+
+def test_the_box_example_prints_the_costs_and_which_boxes_warned(monkeypatch, capsys):
+    """examples/river_box.py, quoted by docs/guide/river.md, on 300 samples per stream."""
+    monkeypatch.syspath_prepend(str(ROOT / "examples"))
+    import river_box
+
+    river_box.main(["--samples", "300"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "TrumpApproval, 300 samples"
+    verdicts = {line.split(":")[0].strip(): line.rsplit(", ", 1)[1] for line in lines[1:5]}
+    assert verdicts == {
+        "range": "no warning",
+        "box_from_samples": "no warning",
+        "warm-up 100, margin 0.1": "warned",  # ordinal_date grows out of its range
+        "[0, 1]": "warned",
+    }
+    maes = [float(re.search(r"MAE (\S+),", line).group(1)) for line in lines[1:5]]
+    assert maes[0] < maes[3] / 2  # the right box against the wrong one
+    assert [line.split(",")[0] for line in lines if not line.startswith(" ")] == [
+        "TrumpApproval",
+        "ChickWeights",
+        "Friedman",
+    ]
