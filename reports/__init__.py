@@ -9,8 +9,9 @@
 
 Modules: ``metrics`` (the exact definitions), ``statistics`` (over seeds), ``load`` (the
 results store), ``tables`` (metrics of all cells, summaries, rankings), ``figures``,
-``paper`` (the seed paper's claims), ``document`` (the report's content) and ``render``
-(HTML and Markdown). Reports read results only; they never import plants or Drake.
+``overview`` (the Summary's figure), ``paper`` (the seed paper's claims), ``document`` (the
+report's content) and ``render`` (HTML and Markdown). Reports read results only; they never
+import plants or Drake.
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ def build_report(
         ReportError: not a results directory, or no completed cell.
     """
     # Imported here so that `from reports import ReportError` stays cheap for the CLI.
-    from reports import document, figures, render, tables
+    from reports import document, figures, overview, render, tables
 
     criterion = criterion or RecoveryCriterion()
     results = results_dir if isinstance(results_dir, Results) else load_results(results_dir)
@@ -86,6 +87,7 @@ def build_report(
     figure_files, notes = figures.build_figures(
         results, observations, summaries, figures_dir, criterion
     )
+    figure_files.insert(0, overview.build_overview(results, summaries, figures_dir, criterion))
     if paper is None:
         paper = results.suite == "paper"
     title, blocks = document.build_document(

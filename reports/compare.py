@@ -28,7 +28,7 @@ import numpy as np
 
 from reports import metrics, tables
 from reports.load import ReportError, Results, load_results
-from reports.render import Block, BulletList, FigureBlock, Heading, Paragraph, Table
+from reports.render import Block, BulletList, FigureBlock, Heading, Notice, Paragraph, Table
 from reports.statistics import (
     PairedComparison,
     Summary,
@@ -300,6 +300,28 @@ def _run_table(a: Results, b: Results) -> Table:
     return Table(("", "A", "B"), tuple(rows))
 
 
+def run_names(directory_a: Path, directory_b: Path) -> tuple[str, str]:
+    """Short names that tell two runs apart: the shortest trailing parts of their resolved
+    directories that differ (``results/a``, ``results/b`` -> ``a``, ``b``; ``x/run``,
+    ``y/run`` -> ``x/run``, ``y/run``); the directory's name for both when they are one."""
+    parts_a = Path(directory_a).resolve().parts
+    parts_b = Path(directory_b).resolve().parts
+    for depth in range(1, max(len(parts_a), len(parts_b)) + 1):
+        tail_a, tail_b = parts_a[-depth:], parts_b[-depth:]
+        if tail_a != tail_b:
+            return Path(*tail_a).as_posix(), Path(*tail_b).as_posix()
+    return parts_a[-1], parts_b[-1]
+
+
+def comparison_title(a: Results, b: Results) -> str:
+    """The title, naming the runs apart by their directories (and by their suites, when
+    those differ): two runs of one suite are what an A/B usually compares."""
+    name_a, name_b = run_names(a.directory, b.directory)
+    if a.suite == b.suite:
+        return f"Comparison of two {a.suite} runs: {name_b} (B) against {name_a} (A)"
+    return f"Comparison: {b.suite} in {name_b} (B) against {a.suite} in {name_a} (A)"
+
+
 def comparison_blocks(
     a: Results,
     b: Results,
@@ -310,7 +332,7 @@ def comparison_blocks(
     """(title, blocks) of the comparison report."""
     from reports.formatting import interval_note, with_ci
 
-    title = f"Comparison: {b.suite} (B) against {a.suite} (A)"
+    title = comparison_title(a, b)
     only_a = sorted({c.cell_id for c in a.cells} - {c.cell_id for c, _ in pairs})
     only_b = sorted({c.cell_id for c in b.cells} - {c.cell_id for _, c in pairs})
     blocks: list[Block] = [
@@ -337,13 +359,11 @@ def comparison_blocks(
     ]  # fmt: skip
     if only_a or only_b:
         blocks.append(
-            Paragraph(
+            Notice(
                 f"Not paired: {len(only_a)} cells only in A, {len(only_b)} only in B.",
-                "warning",
+                tuple([f"A only: {c}" for c in only_a] + [f"B only: {c}" for c in only_b]),
             )
         )
-        blocks.append(BulletList(tuple([f"A only: {c}" for c in only_a]
-                                       + [f"B only: {c}" for c in only_b])))  # fmt: skip
     blocks += [FigureBlock(figure) for figure in figures]
     for scenario in dict.fromkeys(r.scenario for r in rows):
         blocks.append(Heading(2, f"Scenario {scenario}", f"scenario-{scenario}"))

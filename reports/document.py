@@ -6,6 +6,7 @@ from reports import metrics, tables
 from reports.figures import FigureFile, safe_name
 from reports.formatting import interval_note, millimetres, number, p_value, with_ci
 from reports.load import Results
+from reports.overview import OVERVIEW
 from reports.paper import paper_claims
 from reports.render import (
     Block,
@@ -387,14 +388,14 @@ def build_document(
     """(title, blocks) of the whole report."""
     title = f"Adaptation report: {results.suite}"
     blocks: list[Block] = [Heading(1, title)]
-    blocks += summary_section(results, observations, summaries)
+    blocks += summary_section(results, observations, summaries, figures, criterion)
     blocks += _run_section(results)
     blocks += _completeness_section(results, notes)
     if paper:
         blocks += _paper_section(results, criterion.window)
     for scenario in results.scenarios():
         blocks += _scenario_section(results, observations, summaries, figures, scenario)
-    overall = [f for f in figures if not f.section]
+    overall = [f for f in figures if not f.section and f.name != OVERVIEW]
     if overall:
         blocks.append(Heading(2, "All scenarios", "all-scenarios"))
         blocks += [FigureBlock(f) for f in overall]

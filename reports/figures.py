@@ -72,7 +72,11 @@ KNOWN_STYLES = {
 
 @dataclass(frozen=True)
 class FigureFile:
-    """A written figure: ``name`` (file stem), where it is, and what it shows."""
+    """A written figure: ``name`` (file stem), where it is, and what it shows.
+
+    ``alt`` is the figure's text alternative (what it shows, in words, for a reader who
+    cannot see it); without one, the title stands in.
+    """
 
     name: str
     title: str
@@ -80,6 +84,12 @@ class FigureFile:
     png: Path
     svg: Path
     section: str  # scenario name, or "" for figures over all scenarios
+    alt: str = ""
+
+    @property
+    def alt_text(self) -> str:
+        """``alt``, or the title when there is none."""
+        return self.alt or self.title
 
 
 def safe_name(text: str) -> str:
@@ -607,7 +617,7 @@ def _snapshot_images(results: Results, scenario: str) -> tuple[list, str, list[s
     return [], "", problems
 
 
-def _aligned_panels(
+def aligned_panels(
     summaries: list[SummaryRow],
     scenario: str,
     learners: list[str],
@@ -615,6 +625,10 @@ def _aligned_panels(
     n_trials: int,
     criterion: metrics.RecoveryCriterion,
 ) -> list[AlignedDrift]:
+    """Per drift that can be recovered from (no random walk) and starts inside the run:
+    its span, horizon, the common threshold L (1 + rho) + delta (mm, from the median L over
+    seeds: the threshold is increasing and affine in L, so this is the median threshold) and
+    each learner's median T_rec (common)."""
     panels = []
     for drift, name, horizon in zip(
         drifts, drift_names(drifts), metrics.horizons(drifts, n_trials), strict=True
@@ -683,7 +697,7 @@ def build_figures(
             scenario,
         )
         n_trials = max(c.size for cs in curves.values() for c in cs)
-        panels = _aligned_panels(summaries, scenario, learners, drifts, n_trials, criterion)
+        panels = aligned_panels(summaries, scenario, learners, drifts, n_trials, criterion)
         if panels:
             shown = panels[:MAX_ALIGNED_DRIFTS]
             write(

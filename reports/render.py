@@ -56,6 +56,14 @@ class BulletList:
 
 
 @dataclass(frozen=True)
+class Notice:
+    """A boxed warning: a title line and its bullets, inside one box (HTML ``<aside>``)."""
+
+    title: str
+    items: tuple[str, ...]
+
+
+@dataclass(frozen=True)
 class Link:
     """A link to a file next to the document (``href`` relative to it) or to an anchor."""
 
@@ -69,7 +77,7 @@ class LinkList:
     items: tuple[Link, ...]
 
 
-Block = Heading | Paragraph | Table | FigureBlock | Preformatted | BulletList | LinkList
+Block = Heading | Paragraph | Table | FigureBlock | Preformatted | BulletList | Notice | LinkList
 
 CSS = """
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; max-width: 1150px;
@@ -86,6 +94,9 @@ figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: .88em; color: #444; }
 pre { background: #f6f6f6; padding: .7em; overflow-x: auto; font-size: .82em; }
 .warning { background: #fff4e0; border-left: 4px solid #e0a020; padding: .4em .8em; }
+aside.warning { margin: 1em 0; }
+aside.warning > p { margin: .2em 0; font-weight: bold; }
+aside.warning > ul { margin: .3em 0; padding-left: 1.4em; }
 .verdict-agrees { color: #17692a; font-weight: bold; }
 .verdict-disagrees { color: #a01818; font-weight: bold; }
 nav ul { display: flex; flex-wrap: wrap; gap: .2em 1.2em; list-style: none; padding: 0;
@@ -155,6 +166,12 @@ def to_html(title: str, blocks: list[Block]) -> str:
                 label = f"full table: {len(block.rows)} rows x {len(block.headers)} columns"
                 table = f"<details><summary>{label}</summary>{table}</details>"
             parts.append(table)
+        elif isinstance(block, Notice):
+            items = "".join(f"<li>{html.escape(item)}</li>" for item in block.items)
+            parts.append(
+                f'<aside class="warning" role="note"><p>{html.escape(block.title)}</p>'
+                f"<ul>{items}</ul></aside>"
+            )
         elif isinstance(block, LinkList):
             items = "".join(f"<li>{_link_html(link)}</li>" for link in block.items)
             parts.append(f"<ul>{items}</ul>")
@@ -162,7 +179,7 @@ def to_html(title: str, blocks: list[Block]) -> str:
             figure = block.figure
             parts.append(
                 f'<figure id="fig-{html.escape(figure.name)}">'
-                f'<img src="{figure_data_uri(figure)}" alt="{html.escape(figure.title)}">'
+                f'<img src="{figure_data_uri(figure)}" alt="{html.escape(figure.alt_text)}">'
                 f"<figcaption><b>{html.escape(figure.title)}.</b> {html.escape(figure.caption)} "
                 f"(files: figures/{html.escape(figure.png.name)}, "
                 f"figures/{html.escape(figure.svg.name)})</figcaption></figure>"
@@ -180,6 +197,11 @@ def _md_cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+def _md_alt(text: str) -> str:
+    """Image alt text that cannot close the ``![...]`` early."""
+    return " ".join(text.replace("[", "\\[").replace("]", "\\]").split())
+
+
 def to_markdown(title: str, blocks: list[Block], figures_relative: str = "figures") -> str:
     """The whole report as Markdown; figures link to ``figures_relative``/<name>.png."""
     lines: list[str] = []
@@ -191,6 +213,8 @@ def to_markdown(title: str, blocks: list[Block], figures_relative: str = "figure
             lines += [prefix + block.text, ""]
         elif isinstance(block, BulletList):
             lines += [f"- {item}" for item in block.items] + [""]
+        elif isinstance(block, Notice):
+            lines += [f"> **{block.title}**", ">", *(f"> - {item}" for item in block.items), ""]
         elif isinstance(block, LinkList):
             lines += [
                 f"- [{_md_cell(link.text)}]({link.href})" + (f" {link.note}" if link.note else "")
@@ -207,7 +231,7 @@ def to_markdown(title: str, blocks: list[Block], figures_relative: str = "figure
             figure = block.figure
             path = Path(figures_relative) / figure.png.name
             lines += [
-                f"![{figure.title}]({path.as_posix()})",
+                f"![{_md_alt(figure.alt_text)}]({path.as_posix()})",
                 "",
                 f"*{figure.title}.* {figure.caption} (SVG: {figures_relative}/{figure.svg.name})",
                 "",

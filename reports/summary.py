@@ -1,9 +1,11 @@
 """The report's first section: who recovers fastest from each drift, and how sure that is.
 
-Per scenario, a learner x drift matrix of the recovery time against the common level
-(``reports.metrics``: the same threshold for every learner of a seed), one sentence per
-drift naming the winner and the margin, and the warnings a reader needs before believing
-any of it (too few seeds, failed or missing cells, learners that mostly never recovered).
+First a figure of the median e3 per scenario with the recovery thresholds (``reports.overview``),
+then the warnings a reader needs before believing any of it (too few seeds, failed or
+missing cells, learners that mostly never recovered), and per scenario one sentence per
+drift naming the winner and the margin, and a learner x drift matrix of the recovery time
+below the common threshold ``L (1 + rho) + delta`` (``reports.metrics``: the same threshold
+for every learner of a seed, built from the common level L).
 """
 
 from __future__ import annotations
@@ -11,9 +13,12 @@ from __future__ import annotations
 import math
 
 from reports import tables
+from reports.figures import FigureFile
 from reports.formatting import interval_note, millimetres, number, p_value, with_ci
 from reports.load import Results
-from reports.render import Block, BulletList, Heading, Paragraph, Table
+from reports.metrics import RecoveryCriterion
+from reports.overview import OVERVIEW
+from reports.render import Block, BulletList, FigureBlock, Heading, Notice, Paragraph, Table
 from reports.statistics import ALPHA, CONFIDENCE, median_interval_order, smallest_wilcoxon_p
 from reports.tables import Observation, SummaryRow
 
@@ -77,14 +82,40 @@ def warnings(results: Results, summaries: list[SummaryRow]) -> list[str]:
         listed = "; ".join(censored[:MAX_LISTED])
         more = f"; and {len(censored) - MAX_LISTED} more" if len(censored) > MAX_LISTED else ""
         notes.append(
-            "Not recovered to the common level by half or more of the seeds (median n.r.): "
+            "Not back below the common threshold by half or more of the seeds (median n.r.): "
             f"{listed}{more}."
         )
     return notes
 
 
+def perturbation_kinds(results: Results, scenario: str) -> set[str]:
+    """The perturbation kinds (``actuator_gain``, ``link_wear``, ...) a scenario's cells
+    record in their definition; empty when they record none."""
+    kinds = set()
+    for cell in results.cells:
+        definition = cell.config.get("scenario")
+        if cell.scenario != scenario or not isinstance(definition, dict):
+            continue
+        for entry in definition.get("perturbations") or ():
+            perturbation = entry.get("perturbation") if isinstance(entry, dict) else None
+            if isinstance(perturbation, dict) and perturbation.get("kind"):
+                kinds.add(str(perturbation["kind"]))
+    return kinds
+
+
+#: Said under the recovery matrix of a scenario with an actuator gain perturbation.
+GAIN_NOTE = (
+    "Feedback hides an actuator gain change from e3 (the later moves correct a short first "
+    "move); e1, the first move's error, shows it."
+)
+
+
 def _matrix(
-    summaries: list[SummaryRow], scenario: str, learners: list[str], drifts: list[tuple]
+    summaries: list[SummaryRow],
+    scenario: str,
+    learners: list[str],
+    drifts: list[tuple],
+    gain: bool,
 ) -> Table:
     headers = [
         "learner",
@@ -105,13 +136,11 @@ def _matrix(
         mean_e3 = tables.lookup(summaries, scenario, learner, "mean_e3")
         mean_e1 = tables.lookup(summaries, scenario, learner, "mean_e1")
         rows.append((learner, *cells, with_ci(mean_e3, mm=True), with_ci(mean_e1, mm=True)))
-    return Table(
-        tuple(headers),
-        tuple(rows),
-        "T_rec to the common level, trials after the drift's end (n.r. = median not reached). "
-        "Feedback hides some changes from e3 (an actuator gain: the later moves correct a "
-        "short first move); e1, the first move's error, shows them.",
+    caption = (
+        "T_rec below the common threshold, trials after the drift's end (n.r. = median not "
+        "reached)."
     )
+    return Table(tuple(headers), tuple(rows), caption + (" " + GAIN_NOTE if gain else ""))
 
 
 def _margin(trials: float) -> str:
@@ -123,15 +152,34 @@ def _margin(trials: float) -> str:
     return f"{number(trials)} trial{'' if trials == 1 else 's'} later"
 
 
+def threshold_text(level_mm: float | None, criterion: RecoveryCriterion) -> str:
+    """The threshold that decides recovery, with the common level L it is built from:
+    "common threshold 1.01 mm (L (1 + rho) + delta, L = 0.406 mm)". ``level_mm`` is the
+    median L over seeds; the threshold is affine and increasing in L, so the threshold of
+    the median L is the median threshold."""
+    if level_mm is None or not math.isfinite(level_mm):
+        return "common threshold L (1 + rho) + delta"
+    threshold_mm = 1000.0 * criterion.threshold(level_mm / 1000.0)
+    return (
+        f"common threshold {millimetres(threshold_mm)} mm (L (1 + rho) + delta, common level "
+        f"L = {millimetres(level_mm)} mm)"
+    )
+
+
 def drift_sentence(
-    observations: list[Observation], summaries: list[SummaryRow], scenario: str, drift: str
+    observations: list[Observation],
+    summaries: list[SummaryRow],
+    scenario: str,
+    drift: str,
+    criterion: RecoveryCriterion | None = None,
 ) -> str:
     """The winner of one drift and the margin to the runner-up, in one sentence."""
+    criterion = criterion or RecoveryCriterion()
     ranks = tables.rank_recovery(observations, summaries, scenario, drift)
     if not ranks:
         return f"{drift}: no recovery could be measured."
     level = tables.lookup(summaries, scenario, ranks[0].learner, "common_level", drift)
-    level_text = f"common level {millimetres(level.median)} mm" if level else "common level"
+    level_text = threshold_text(level.median if level else None, criterion)
     best = ranks[0]
     if len(ranks) == 1:
         return f"{drift}: {best.learner} alone, T_rec {with_ci(best.t_rec)} trials ({level_text})."
@@ -140,12 +188,12 @@ def drift_sentence(
     if math.isfinite(best.t_rec.median):
         margin_text = _margin(second.t_rec.median - best.t_rec.median)
         return (
-            f"{drift}: {best.learner} recovers first to the {level_text}, T_rec "
+            f"{drift}: {best.learner} recovers first below the {level_text}, T_rec "
             f"{with_ci(best.t_rec)} trials; next {second.learner}, {with_ci(second.t_rec)}: "
             f"{margin_text}; paired p {p_value(t_test)}."
         )
     return (
-        f"{drift}: no learner's median recovers to the {level_text} before the horizon; "
+        f"{drift}: no learner's median gets back below the {level_text} before the horizon; "
         f"lowest post-drift e3 {best.learner} {with_ci(best.post_drift, mm=True)} mm, next "
         f"{second.learner} {with_ci(second.post_drift, mm=True)} mm; paired p "
         f"{p_value(e3_test)}."
@@ -168,25 +216,38 @@ def _stationary_sentence(observations, summaries, scenario: str) -> str:
 
 
 def summary_section(
-    results: Results, observations: list[Observation], summaries: list[SummaryRow]
+    results: Results,
+    observations: list[Observation],
+    summaries: list[SummaryRow],
+    figures: list[FigureFile] = (),
+    criterion: RecoveryCriterion | None = None,
 ) -> list[Block]:
-    """Heading, warnings, and per scenario the recovery matrix and one sentence a drift."""
+    """Heading, the overview figure (when drawn), warnings, and per scenario one sentence a
+    drift and the recovery matrix."""
+    criterion = criterion or RecoveryCriterion()
     learners_all = results.learners()
     blocks: list[Block] = [
         Heading(2, "Summary", "summary"),
         Paragraph(
             f"{len(results.scenarios())} scenarios x {len(learners_all)} learners "
-            f"({', '.join(learners_all)}); {len(results.cells)} cells. Recovery verdicts use "
-            "T_rec against the common level: the first W-trial window after the drift whose "
-            "median e3 is at most L (1 + rho) + delta, with L the best adapting learner's "
-            "pre-drift e3 (or 1 mm when lower), the same for every learner of a seed; ties are "
-            "broken by the mean e3 after the drift. Tables give the median over seeds and its "
-            "interval; references (the oracle) are not scored."
+            f"({', '.join(learners_all)}); {len(results.cells)} cells."
         ),
     ]
+    blocks += [FigureBlock(f) for f in figures if f.name == OVERVIEW]
     notes = warnings(results, summaries)
     if notes:
-        blocks += [Paragraph("Warnings:", "warning"), BulletList(tuple(notes))]
+        blocks.append(Notice("Warnings:", tuple(notes)))
+    blocks.append(
+        Paragraph(
+            "Recovery verdicts use T_rec below the common threshold L (1 + rho) + delta "
+            f"(rho = {criterion.rho:g}, delta = {criterion.delta_mm:g} mm): the first "
+            f"{criterion.window}-trial window after the drift whose median e3 is at most it. "
+            "L, the common level, is the best adapting learner's pre-drift e3 (or 1 mm when "
+            "lower), the same for every learner of a seed; ties are broken by the mean e3 "
+            "after the drift. Tables give the median over seeds and its interval; references "
+            "(the oracle) are not scored."
+        )
+    )
     for scenario in results.scenarios():
         learners = [who for who in results.learners(scenario) if not tables.is_reference(who)]
         drifts = scenario_drifts(results, scenario)
@@ -195,10 +256,11 @@ def summary_section(
             blocks.append(Paragraph(_stationary_sentence(observations, summaries, scenario)))
             continue
         sentences = [
-            drift_sentence(observations, summaries, scenario, name)
+            drift_sentence(observations, summaries, scenario, name, criterion)
             for name, drift in drifts
             if drift.get("kind") != "random_walk"
         ]
         blocks.append(BulletList(tuple(sentences)))
-        blocks.append(_matrix(summaries, scenario, learners, drifts))
+        gain = "actuator_gain" in perturbation_kinds(results, scenario)
+        blocks.append(_matrix(summaries, scenario, learners, drifts, gain))
     return blocks

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 import math
+import re
 import shutil
 from collections import namedtuple
 
@@ -18,9 +20,11 @@ from reports import load_results, tables
 from reports.compare import (
     MAIN_METRICS,
     build_comparison,
+    comparison_title,
     difference_interval,
     pair_cells,
     paired_differences,
+    run_names,
 )
 from testbed.cli import main
 from testbed.records import CellResult
@@ -103,6 +107,43 @@ def test_comparison_report_says_what_changed(comparison):
         assert "Scenario link-wear-step" in text
     assert (out / "figures" / "difference_mean_e3.svg").is_file()
     assert 'src="data:image/svg+xml;base64,' in html
+
+
+def test_two_runs_of_one_suite_are_named_apart_by_their_directories(run_a, run_b, comparison):
+    out, _ = comparison
+    title = re.search(r"<h1>([^<]+)</h1>", (out / "comparison.html").read_text()).group(1)
+    # Both runs are of the synthetic suite "quick": its name alone cannot tell them apart.
+    assert load_results(run_a).suite == load_results(run_b).suite == "quick"
+    assert title == f"Comparison of two quick runs: {run_b.name} (B) against {run_a.name} (A)"
+    assert (out / "comparison.md").read_text().startswith(f"# {title}\n")
+
+
+def test_run_names_are_the_shortest_tails_that_differ(tmp_path):
+    assert run_names(tmp_path / "results" / "a", tmp_path / "results" / "b") == ("a", "b")
+    assert run_names(tmp_path / "x" / "run", tmp_path / "y" / "run") == ("x/run", "y/run")
+    assert run_names(tmp_path / "run", tmp_path / "run") == ("run", "run")
+
+
+def test_runs_of_two_suites_are_named_by_suite_and_directory(small_run, tmp_path):
+    other = tmp_path / "renamed"
+    shutil.copytree(small_run, other)
+    manifest = json.loads((other / "manifest.json").read_text())
+    manifest["suite"] = "my-study"
+    (other / "manifest.json").write_text(json.dumps(manifest))
+    title = comparison_title(load_results(small_run), load_results(other))
+    assert title == f"Comparison: my-study in renamed (B) against quick in {small_run.name} (A)"
+
+
+def test_unpaired_cells_are_listed_inside_their_warning_box(run_a, tmp_path):
+    b = tmp_path / "b"
+    shutil.copytree(run_a, b)
+    for path in (b / "cells").glob("stationary__mlp__*.json"):
+        path.unlink()
+    html = build_comparison(run_a, b, out=tmp_path / "c").read_text()
+    box = re.search(r'<aside class="warning"[^>]*>(.*?)</aside>', html, re.DOTALL).group(1)
+    assert "3 cells only in A" in box
+    listed = re.findall(r"<li>A only: ([^<]+)</li>", box)
+    assert listed == [f"stationary__mlp__{seed}" for seed in range(3)]
 
 
 def test_censored_recoveries_pair_to_infinite_differences():

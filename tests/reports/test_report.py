@@ -28,6 +28,7 @@ FIGURE_STEMS = [
     "recovery",
     "moves_to_1mm",
     "critical_difference",
+    "overview",
 ]
 
 

@@ -3,13 +3,21 @@ warnings; true provenance; the oracle as a reference; one style per learner labe
 
 from __future__ import annotations
 
+import csv
+import html
 import json
 import re
+from html.parser import HTMLParser
+from pathlib import Path
 
-from reports import build_report
+import numpy as np
+import pytest
+
+from reports import RecoveryCriterion, build_report, load_results, metrics, tables
 from reports.figures import KNOWN_STYLES, learner_style
 from reports.formatting import millimetres, with_ci
 from reports.statistics import summarize
+from reports.summary import GAIN_NOTE, warnings
 from tests.reports.synthetic_results import write_results
 
 
@@ -25,7 +33,7 @@ def test_the_summary_comes_first_and_names_a_winner_per_drift(built_report):
     # and the frozen copy never reach the common level; the MLP's lower post-drift e3
     # makes it the runner-up.
     sentence = re.search(r"<li>link wear x1.05: ([^<]+)</li>", summary).group(1)
-    assert sentence.startswith("nested recovers first to the common level")
+    assert sentence.startswith("nested recovers first below the common threshold")
     assert "next mlp" in sentence and "its median never recovers" in sentence
     # 2 seeds at the fewest (one cell missing, one failed): the warning says what the
     # intervals and the tests can and cannot do.
@@ -125,3 +133,148 @@ def test_a_paired_test_that_cannot_run_says_why():
     assert p_value(paired_comparison([1.0, 2.0, 3.0], [2.0, 3.0, 4.0])).endswith(
         "(n=3, smallest possible 0.25)"
     )
+
+
+def _summary_csv(report: Path) -> dict[tuple[str, str, str, str], dict]:
+    with (report.parent / "summary.csv").open() as stream:
+        return {(r["scenario"], r["learner"], r["drift"], r["metric"]): r
+                for r in csv.DictReader(stream)}  # fmt: skip
+
+
+@pytest.mark.parametrize("criterion", [RecoveryCriterion(), RecoveryCriterion(25, 0.5, 1.0)])
+def test_the_verdict_names_the_threshold_that_decides_and_the_level_it_is_built_from(
+    tmp_path, criterion
+):
+    """The sentence names L (1 + rho) + delta, the threshold T_rec is measured against,
+    and L as what it is built from: not L alone as "the level" recovered to."""
+    directory = write_results(
+        tmp_path, scenarios=("link-wear-step",), learners=("nested", "mlp"), seeds=3,
+        n_trials=220, snapshots=False,
+    )  # fmt: skip
+    report = build_report(directory, criterion=criterion)
+    html = report.read_text()
+    sentence = re.search(r"<li>link wear x1.05: ([^<]+)</li>", html).group(1)
+    named = re.search(
+        r"below the common threshold ([0-9.]+) mm \(L \(1 \+ rho\) \+ delta, common level "
+        r"L = ([0-9.]+) mm\)",
+        sentence,
+    )
+    assert named, sentence
+    level_mm = float(_summary_csv(report)[("link-wear-step", "nested", "link wear x1.05",
+                                          "common_level")]["median"])  # fmt: skip
+    assert named.group(2) == millimetres(level_mm)
+    threshold_mm = 1000 * criterion.threshold(level_mm / 1000)
+    assert named.group(1) == millimetres(threshold_mm) != millimetres(level_mm)
+    # That threshold decides: each seed of the winner has its first full window at or
+    # below it at T_rec, and none before (every seed's L is the 1 mm cap here, so every
+    # seed's threshold is the one named).
+    results = load_results(directory)
+    observations = tables.all_observations(results, criterion)
+    drift = results.cells_of("link-wear-step", "nested")[0].drifts[0]
+    for cell in results.cells_of("link-wear-step", "nested"):
+        (level,) = [o.value for o in observations if o.seed == cell.seed
+                    and o.learner == "nested" and o.metric == "common_level"]  # fmt: skip
+        assert level == pytest.approx(level_mm)
+        (t_rec,) = [o for o in observations if o.seed == cell.seed and o.learner == "nested"
+                    and o.metric == "t_rec_common"]  # fmt: skip
+        assert not t_rec.censored
+        e3_mm = 1000 * metrics.e3_curve(cell)
+        window = criterion.window
+
+        def window_median(t: int, e3_mm=e3_mm, window=window) -> float:
+            return float(np.nanmedian(e3_mm[drift["end"] + t : drift["end"] + t + window]))
+
+        assert window_median(int(t_rec.value)) <= threshold_mm
+        assert all(window_median(t) > threshold_mm for t in range(int(t_rec.value)))
+
+
+def _warning_boxes(html: str) -> list[tuple[str, list[str]]]:
+    """(title, bullets) of every element of class "warning", bullets those inside it."""
+    void = {"img", "br", "hr", "meta", "input", "link", "source"}
+
+    class Boxes(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.boxes, self.depth, self.in_item = [], 0, 0
+
+        def handle_starttag(self, tag, attrs):
+            if tag in void:
+                return
+            if self.depth:
+                self.depth += 1
+            elif "warning" in (dict(attrs).get("class") or "").split():
+                self.depth = 1
+                self.boxes.append(["", []])
+            if self.depth and tag == "li":
+                self.in_item += 1
+                self.boxes[-1][1].append("")
+
+        def handle_endtag(self, tag):
+            if self.depth and tag not in void:
+                self.depth -= 1
+                self.in_item -= tag == "li"
+
+        def handle_data(self, data):
+            if self.depth and self.in_item:
+                self.boxes[-1][1][-1] += data
+            elif self.depth:
+                self.boxes[-1][0] += data
+
+    parser = Boxes()
+    parser.feed(html)
+    return [(title.strip(), bullets) for title, bullets in parser.boxes]
+
+
+def test_the_warnings_are_inside_their_box(built_report, results_dir):
+    """The Summary's box holds its title and every warning (they once rendered below an
+    empty-looking box, as a list of their own)."""
+    html = built_report.read_text()
+    summary = html[html.index('id="summary"') : html.index('id="run"')]
+    results = load_results(results_dir)
+    summaries = tables.summarize_observations(tables.all_observations(results))
+    expected = warnings(results, summaries)
+    assert len(expected) >= 3  # too few seeds, a failed cell, a missing one, ...
+    boxes = _warning_boxes(summary)
+    assert boxes == [("Warnings:", expected)]
+    # In Markdown the bullets are quoted with the title, one block.
+    markdown = (built_report.parent / "report.md").read_text()
+    quoted = "\n".join(["> **Warnings:**", ">", *(f"> - {note}" for note in expected)])
+    assert quoted in markdown
+
+
+def _matrix_captions(html: str) -> dict[str, str]:
+    """{scenario: caption of its recovery matrix} from the Summary."""
+    summary = html[html.index('id="summary"') : html.index('id="run"')]
+    parts = re.split(r"<h3>([^<]+)</h3>", summary)[1:]
+    captions = {}
+    for scenario, body in zip(parts[::2], parts[1::2], strict=True):
+        caption = re.search(r"<caption>([^<]*)</caption>", body)
+        if caption:
+            captions[scenario] = caption.group(1)
+    return captions
+
+
+def test_the_actuator_gain_note_is_only_where_a_gain_changes(tmp_path):
+    write_results(tmp_path, scenarios=("link-wear-step", "camera-ramp"),
+                  learners=("nested", "mlp"), seeds=2, n_trials=220, snapshots=False)  # fmt: skip
+    kinds = {"link-wear-step": "actuator_gain", "camera-ramp": "camera_recalibration"}
+    for path in (tmp_path / "cells").glob("*.json"):
+        data = json.loads(path.read_text())
+        perturbation = {"kind": kinds[data["scenario"]], "theta2": 0.85}
+        data["config"]["scenario"] = {
+            "name": data["scenario"],
+            "perturbations": [{"perturbation": perturbation, "schedule": {"kind": "step"}}],
+        }
+        path.write_text(json.dumps(data))
+    captions = _matrix_captions(build_report(tmp_path).read_text())
+    assert set(captions) == {"link-wear-step", "camera-ramp"}
+    note = html.escape(GAIN_NOTE)
+    assert note in captions["link-wear-step"]
+    assert note not in captions["camera-ramp"] and "gain" not in captions["camera-ramp"]
+
+
+def test_no_caption_carries_the_gain_note_without_a_gain_perturbation(built_report):
+    text = built_report.read_text()
+    captions = re.findall(r"<caption>([^<]*)</caption>", text)
+    assert len(captions) > 3
+    assert not [c for c in captions if "actuator gain" in c]
