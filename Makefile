@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench docs lint format clean mutation
+.PHONY: demo test quality quality-reference quality-breaks bench docs lint format clean mutation
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -18,7 +18,22 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest -m "not slow" -q -n 2
+	$(BIN)/python -m pytest -m "not slow and not quality" -q -n 2
+
+# The learning-quality guard (docs/development/quality.md): every learner on the quality
+# suite, compared with tests/quality/reference.json; a few minutes on 2 cores.
+quality: $(STAMP)
+	$(BIN)/python -m pytest -m quality -q tests/quality
+
+# Rewrite the reference (and docs/measurements/quality.md) from a run of this source;
+# commit both with the change that moved them.
+quality-reference: $(STAMP)
+	$(BIN)/python -m tests.quality reference
+
+# Apply each deliberate bug of tests/quality/breaks.py to a copy and run the guard there
+# (docs/measurements/quality-breaks.md; about half an hour).
+quality-breaks: $(STAMP)
+	$(BIN)/python -m tests.quality breaks
 
 # Benchmarks that can write their table as a page under docs/measurements/ do (--markdown).
 bench: $(STAMP)

@@ -129,9 +129,12 @@ nav:
       - Chop-down on a global change: measurements/detection.md
       - The peers suite: measurements/peers.md
       - Peer learners on streams: measurements/peers-bench.md
+      - Learning-quality reference: measurements/quality.md
+      - What the quality guard catches: measurements/quality-breaks.md
   - Development:
       - Design: development/design.md
       - Tests: development/tests.md
       - Mutation testing: development/mutation-testing.md
+      - The learning-quality guard: development/quality.md
       - Adding a learner or a perturbation: development/extending.md
       - Decisions and what was tried: development/decisions.md
