@@ -13,6 +13,11 @@ per-user temporary directory, under ``NUMBA_CACHE_DIR`` when that is set. If non
 writable numba compiles in memory on every run (slower start, same results). Each edit of
 the kernels makes a new directory, so when one is made the oldest of its siblings are
 removed, keeping the ``KEEP_STALE`` most recently written (another branch's, say).
+
+Compiling the kernels takes tens of seconds (the README's River example ran 18 s with an
+empty cache, 3.5 s with a warm one, on 2 cores), so the first time a process compiles one
+of this package's kernels, rather than loading it from the cache, it prints one line saying
+so to stderr (``COMPILE_NOTE``). Loading from the cache says nothing.
 """
 
 from __future__ import annotations
@@ -139,6 +144,37 @@ def _choose_cache_dir() -> None:
 _choose_cache_dir()
 
 from numba import njit  # noqa: E402
+from numba.core import event  # noqa: E402
 from numba.extending import register_jitable  # noqa: E402
 
 __all__ = ["njit", "register_jitable"]
+
+#: Printed to stderr, once per process, when a kernel of this package is compiled.
+COMPILE_NOTE = (
+    "oscar-testbed: compiling the learners' numba kernels, once after an install or an edit "
+    "(tens of seconds; later runs load them from the cache)"
+)
+
+
+class _CompileNote(event.Listener):
+    """Prints ``COMPILE_NOTE`` on the first compilation of one of this package's kernels.
+
+    numba sends the ``numba:compile`` event only when it compiles, not when it loads a
+    kernel from the disk cache."""
+
+    said = False
+
+    def on_start(self, event_: event.Event) -> None:
+        if self.said:
+            return
+        function = getattr(event_.data["dispatcher"], "py_func", None)
+        source = getattr(getattr(function, "__code__", None), "co_filename", "")
+        if source and Path(source).resolve().parent == PACKAGE.resolve():
+            self.said = True
+            print(COMPILE_NOTE, file=sys.stderr, flush=True)
+
+    def on_end(self, event_: event.Event) -> None:
+        pass
+
+
+event.register("numba:compile", _CompileNote())

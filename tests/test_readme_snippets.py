@@ -96,3 +96,35 @@ def test_the_whole_readme_tour_runs(tmp_path):
     assert (tmp_path / "results/my-study/report/report.html").stat().st_size > 10_000
     assert (tmp_path / "results/my-learner/report/report.html").exists()
     assert (tmp_path / "results/my-study-b/comparison/comparison.html").exists()
+
+
+#: A kernel of another package compiled first (no note), then one of the learners'.
+_COMPILE = """
+import numpy as np
+from numba import njit
+
+@njit(cache=False)
+def elsewhere(x):
+    return x + 1.0
+
+elsewhere(1.0)
+from learners import kohonen_core
+
+print(kohonen_core._winner(np.zeros(2), np.ones((3, 2))))
+"""
+
+
+def test_compiling_the_kernels_is_announced_once_and_loading_them_is_not(tmp_path):
+    """The README's River example compiles the nested network's kernels on first use (18 s
+    when written) and said nothing meanwhile: the first compilation of a learners kernel in a
+    process prints learners.jit.COMPILE_NOTE once to stderr; a run that loads the kernels
+    from the disk cache prints nothing."""
+    from learners.jit import COMPILE_NOTE
+
+    env = {**_environment(), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    command = [sys.executable, "-c", _COMPILE]
+    options = {"cwd": REPOSITORY, "env": env, "capture_output": True, "text": True}
+    runs = [subprocess.run(command, timeout=300, check=True, **options) for _ in range(2)]
+    assert [run.stdout for run in runs] == ["0\n", "0\n"]
+    assert runs[0].stderr.splitlines().count(COMPILE_NOTE) == 1, runs[0].stderr
+    assert COMPILE_NOTE not in runs[1].stderr, runs[1].stderr  # loaded from the cache
