@@ -2,7 +2,7 @@
 
 Each ``Break`` is an exact edit of the source (the text must occur exactly once, so an edit
 that no longer applies fails loudly instead of testing nothing) and the learners it can
-affect. ``python -m tests.quality breaks`` applies each to a copy of the working tree, runs
+affect. ``python -m tests.quality breaks`` applies each to a copy of HEAD's tree, runs
 the guard there on those learners and writes what it found to the manual
 (``docs/measurements/quality-breaks.md``).
 """
@@ -10,7 +10,6 @@ the guard there on those learners and writes what it found to the manual
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -139,16 +138,10 @@ def apply(directory: Path, edits) -> None:
 
 
 def copy_tree(target: Path) -> None:
-    """The working tree's tracked and new files (not ignored ones) copied to ``target``."""
-    listed = subprocess.run(
-        ["git", "ls-files", "-co", "--exclude-standard", "-z"],
-        cwd=ROOT, capture_output=True, check=True,
-    ).stdout.decode()  # fmt: skip
-    for name in filter(None, listed.split("\0")):
-        source = ROOT / name
-        if source.is_file():
-            (target / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(source, target / name)
+    """HEAD's tree (the committed source, reference and suites) exported to ``target``."""
+    target.mkdir(parents=True)
+    archive = subprocess.run(["git", "archive", "HEAD"], cwd=ROOT, capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", str(target)], input=archive.stdout, check=True)
 
 
 def run_break(item: Break, workers: int | None) -> list[str]:

@@ -65,7 +65,7 @@ def breaks_page(outcomes: list[dict], commit: str) -> str:
         "# What the learning-quality guard catches",
         "",
         f"Written by `{BREAKS_COMMAND}` (`python -m tests.quality breaks`) at commit "
-        f"`{commit}`. Each break is a realistic bug applied to a copy of the source "
+        f"`{commit}`. Each break is a realistic bug applied to a copy of the committed source "
         "(`tests/quality/breaks.py` holds the exact edit); the guard then runs the learners "
         "the break can affect and compares them with `tests/quality/reference.json`. A break "
         "is caught when at least one figure leaves its tolerance; the findings are listed as "
