@@ -114,9 +114,16 @@ def chromium(*arguments: str, profile: Path) -> subprocess.CompletedProcess:
 PROBE_ATTEMPTS = 3
 
 
-def probe(page: Path, workdir: Path, budget_ms: int = 15000, script: str = PROBE) -> dict:
+def probe(
+    page: Path,
+    workdir: Path,
+    budget_ms: int = 15000,
+    script: str = PROBE,
+    flags: tuple[str, ...] = (),
+) -> dict:
     """Open a copy of ``page`` probed by ``script`` (next to it, so relative links resolve
-    alike); the script writes its JSON result between ``__PROBE_RESULT__`` markers."""
+    alike), with Chromium's extra ``flags`` (a window size); the script writes its JSON
+    result between ``__PROBE_RESULT__`` markers."""
     text = page.read_text(encoding="utf-8")
     head = re.search(r"<head[^>]*>", text, re.IGNORECASE)
     assert head, f"{page} has no <head>"
@@ -125,6 +132,7 @@ def probe(page: Path, workdir: Path, budget_ms: int = 15000, script: str = PROBE
     try:
         for attempt in range(PROBE_ATTEMPTS):
             dom = chromium(
+                *flags,
                 f"--virtual-time-budget={budget_ms * 2**attempt}",
                 "--dump-dom",
                 probed.as_uri(),
@@ -139,8 +147,10 @@ def probe(page: Path, workdir: Path, budget_ms: int = 15000, script: str = PROBE
         f"no probe result in {PROBE_ATTEMPTS} attempts; last chromium stderr:\n{dom.stderr[-3000:]}"
     )
     result = json.loads(html.unescape(match.group(1)))
-    result["missing_files"] = [
-        href for href in result["relative"] if not (page.parent / href.split("#")[0]).exists()
+    result["missing_files"] = [  # links a script listed as relative (PROBE does)
+        href
+        for href in result.get("relative", ())
+        if not (page.parent / href.split("#")[0]).exists()
     ]
     result["console"] = [line for line in dom.stderr.splitlines() if ":CONSOLE" in line]
     return result
@@ -254,6 +264,67 @@ def test_report_opens_in_chromium_sound_and_complete(built_report, tmp_path):
     )
     assert screenshot.stat().st_size > 50_000  # a blank page is a few kB
     print(f"screenshot: {screenshot}")
+
+
+# What a reader sees first, measured in the browser's layout: the viewport, how wide the
+# page is, the Summary's figure (its box, its natural size, its alt text and caption), the
+# top of the first verdict heading, and the warnings box with the boxes of its bullets.
+FIRST_SCREEN = """<script>
+window.addEventListener('load', () => setTimeout(() => {
+  const box = e => { const r = e.getBoundingClientRect();
+    return {top: r.top, bottom: r.bottom, left: r.left, right: r.right, width: r.width}; };
+  const summary = document.getElementById('summary');
+  const figure = document.getElementById('fig-overview');
+  const image = figure && figure.querySelector('img');
+  const verdict = Array.from(document.querySelectorAll('h3')).find(
+    h => summary.compareDocumentPosition(h) & Node.DOCUMENT_POSITION_FOLLOWING);
+  const warnings = document.querySelector('#summary ~ aside.warning');
+  const probe = document.createElement('pre');
+  const marker = '__PROBE' + '_RESULT__';
+  probe.textContent = marker + JSON.stringify({
+    viewport: {width: window.innerWidth, height: window.innerHeight},
+    pageWidth: document.documentElement.scrollWidth,
+    image: image && {...box(image), naturalWidth: image.naturalWidth, alt: image.alt},
+    caption: figure && figure.querySelector('figcaption').textContent,
+    verdictTop: verdict && box(verdict).top,
+    warnings: warnings && {...box(warnings), title: warnings.querySelector('p').textContent,
+      bullets: Array.from(warnings.querySelectorAll('li')).map(li => box(li))},
+  }) + marker;
+  document.body.appendChild(probe);
+}, 500));
+</script>"""
+
+
+def test_report_first_screen_shows_who_recovers_at_1400_px(built_report, tmp_path):
+    """In a 1400 x 1000 px window the Summary's figure is whole on the first screen, above
+    the first verdict, at its own size (not shrunk), with nothing to scroll sideways; its
+    alt text names every scenario and the threshold each verdict names; the warnings box
+    holds every warning."""
+    text = built_report.read_text()
+    result = probe(built_report, tmp_path, script=FIRST_SCREEN, flags=("--window-size=1400,1000",))
+    # A 1000 px window with its browser frame: a viewport about 860 px high.
+    viewport = result["viewport"]
+    assert viewport["width"] == 1400 and 800 <= viewport["height"] <= 1000, viewport
+    assert result["pageWidth"] <= 1400
+    image = result["image"]
+    assert image, "no overview figure"
+    assert 0 <= image["top"] and image["bottom"] <= viewport["height"], image
+    assert image["right"] <= 1400, image
+    assert image["width"] >= 0.95 * image["naturalWidth"] >= 900, image  # not scaled down
+    assert result["verdictTop"] > image["bottom"]
+    alt = image["alt"]
+    for scenario in ("stationary", "link-wear-step", "camera-ramp"):
+        assert f" {scenario}: " in alt, alt
+    summary = text[text.index('id="summary"') : text.index('id="run"')]
+    thresholds = re.findall(r"recovers first below the (common threshold [0-9.]+ mm)", summary)
+    assert len(thresholds) == 2 and all(threshold in alt for threshold in thresholds), alt
+    assert "L (1 + rho) + delta" in result["caption"]
+    warnings = result["warnings"]
+    assert warnings, "no warnings box after the Summary heading"
+    assert warnings["title"] == "Warnings:" and len(warnings["bullets"]) >= 3
+    for bullet in warnings["bullets"]:
+        assert warnings["top"] <= bullet["top"] and bullet["bottom"] <= warnings["bottom"]
+        assert warnings["left"] <= bullet["left"] and bullet["right"] <= warnings["right"]
 
 
 def test_replay_and_the_report_linking_it_open_sound(tmp_path):
