@@ -17,6 +17,10 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
+
+from reports.metrics import RecoveryCriterion
+from reports.tidy import tidy_tables
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 README = (REPOSITORY / "README.md").read_text(encoding="utf-8")
@@ -88,6 +92,12 @@ def test_the_readme_snippets_run_without_the_suite_runs(tmp_path):
     assert "valid suite 'my-learner'" in printed
     assert "testbed " in printed  # --version
     assert (tmp_path / "my-study-b.yaml").read_text().count("anneal_samples: 1000") == 1
+    # The own-learner suite leaves room to measure recovery: at least 4 windows of W trials
+    # after its drift (at trial 150 of 200, no learner's median recovered before the end).
+    suite = yaml.safe_load((tmp_path / "my-learner.yaml").read_text())
+    (scenario,) = suite["scenarios"]
+    (drift,) = scenario["perturbations"]
+    assert suite["trials"] - drift["schedule"]["at"] >= 4 * RecoveryCriterion().window
 
 
 @pytest.mark.slow
@@ -95,6 +105,11 @@ def test_the_whole_readme_tour_runs(tmp_path):
     _tour(tmp_path, runs=True)
     assert (tmp_path / "results/my-study/report/report.html").stat().st_size > 10_000
     assert (tmp_path / "results/my-learner/report/report.html").exists()
+    observations = tidy_tables(tmp_path / "results/my-learner").observations
+    recovery = observations[
+        (observations.learner == "nested") & (observations.metric == "t_rec_common")
+    ]
+    assert len(recovery) == 2 and not recovery.censored.any()  # the README says it recovers
     assert (tmp_path / "results/my-study-b/comparison/comparison.html").exists()
 
 
