@@ -259,13 +259,14 @@ def _recovery_table(
     return Table(
         RECOVERY_HEADERS,
         tuple(rows),
-        "Per drift, learners in recovery order (T_rec against the common level, ties broken "
-        "by post-drift e3); the oracle is a reference. Median over seeds with its interval; "
+        "Per drift, learners in recovery order (T_rec below the common threshold "
+        "L (1 + rho) + delta, L the common level; ties broken by post-drift e3); the oracle "
+        "is a reference. Median over seeds with its interval; "
         "n.r. = not reached (half or more of the seeds censored); k/n n.r. = censored seeds "
         "(their regret and peak run to the horizon). Relapse: after recovering, the share of "
         "later windows above the threshold and the worst window median above it. T_rec own "
         "uses each learner's own baseline, b (1 + rho) + delta: a learner that was poor "
-        "before the drift recovers at once by it, so verdicts use the common level.",
+        "before the drift recovers at once by it, so verdicts use the common threshold.",
         collapsed=True,
     )
 

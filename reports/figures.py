@@ -370,7 +370,7 @@ def draw_recovery(
     drifts_of: dict[str, list[str]],
     learners_of: dict[str, list[str]],
 ) -> Figure:
-    """T_rec (common level, trials) per learner and drift: seeds as dots (censored: hollow
+    """T_rec (common threshold, trials) per learner and drift: seeds as dots (censored: hollow
     triangles at their censoring bound), the median as a diamond with its interval; a
     censored median as an arrow up from its bound."""
     n = len(scenarios)
@@ -438,7 +438,7 @@ def draw_recovery(
                     _censored_arrow(axis, x, summary.median, style.color)
         axis.set_xticks(range(len(drifts)), drifts, fontsize=8)
         axis.set_ylim(-1, top * 1.12)
-        axis.set_ylabel("T_rec to the common level (trials)")
+        axis.set_ylabel("T_rec below the common threshold (trials)")
         axis.set_title(scenario, fontsize=10)
         axis.grid(True, axis="y", alpha=0.3)
         if not axis.get_legend_handles_labels()[0]:
@@ -451,7 +451,7 @@ def draw_recovery(
             ncols=min(3, len(learners)),
             frameon=False,
         )
-    figure.suptitle("Recovery time to the common level", fontsize=10)
+    figure.suptitle("Recovery time below the common threshold", fontsize=10)
     return figure
 
 
@@ -772,8 +772,9 @@ def build_figures(
         write(
             draw_recovery(with_drifts, observations, summaries, drifts_of, learners_of),
             "recovery",
-            "Recovery time to the common level, per learner and drift",
-            "T_rec (common level) in trials after each drift's end; small markers are seeds "
+            "Recovery time below the common threshold, per learner and drift",
+            "T_rec below the common threshold L (1 + rho) + delta, in trials after each drift's "
+            "end; small markers are seeds "
             "(hollow triangles: not recovered, drawn at their censoring bound), large markers "
             "the median with its interval (the range over seeds below 6 seeds); an arrow up "
             "from the bound marks a median or interval end that was not reached; n per "
