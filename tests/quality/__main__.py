@@ -59,7 +59,11 @@ def run_breaks(args) -> int:
     outcomes = []
     for item in chosen:
         print(f"break {item.name}: running {', '.join(item.learners)}", flush=True)
-        findings = breaks.run_break(item, args.workers)
+        try:
+            findings = breaks.run_break(item, args.workers)
+        except RuntimeError as error:  # the guard did not run: a broken break, say so
+            print(f"  {error}")
+            return 2
         print(f"  {len(findings)} finding(s)" + "".join(f"\n    {f}" for f in findings[:8]))
         outcomes.append({"name": item.name, "description": item.description,
                          "learners": list(item.learners), "findings": findings})  # fmt: skip

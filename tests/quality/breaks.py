@@ -64,11 +64,15 @@ BREAKS = (
     ),
     Break(
         "lwpr-no-forgetting",
-        "LWPR's forgetting dropped (lambda fixed at 1)",
+        "LWPR's forgetting dropped (lambda 1 - 1e-9 from the start: 1 itself is refused)",
         ("lwpr",),
         (
-            ("learners/lwpr.py", "init_lambda: float = 0.999,", "init_lambda: float = 1.0,"),
-            ("learners/lwpr.py", "final_lambda: float = 0.99999,", "final_lambda: float = 1.0,"),
+            ("learners/lwpr.py", "init_lambda: float = 0.999,", "init_lambda: float = 1 - 1e-9,"),
+            (
+                "learners/lwpr.py",
+                "final_lambda: float = 0.99999,",
+                "final_lambda: float = 1 - 1e-9,",
+            ),
         ),
     ),
     Break(
