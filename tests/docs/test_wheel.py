@@ -35,7 +35,12 @@ def _run(command: list[str], cwd: Path, env=None, timeout: float = 900) -> str:
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("dist")
-    _run([sys.executable, "-m", "build", "--outdir", str(out), str(REPOSITORY)], REPOSITORY)
+    command = [sys.executable, "-m", "build", "--outdir", str(out), str(REPOSITORY)]
+    done = subprocess.run(command, cwd=REPOSITORY, capture_output=True, text=True, timeout=900)
+    printed = done.stdout + done.stderr
+    assert done.returncode == 0, f"{command}:\n{printed[-6000:]}"
+    # setuptools deprecates the table form of project.license (PEP 639): the build is clean.
+    assert "deprecated" not in printed.lower(), printed
     (built,) = out.glob("*.whl")
     return built
 
@@ -48,6 +53,9 @@ def test_the_wheel_holds_the_packages_suites_licence_and_entry_point(wheel):
     shipped = sorted(p.name for p in (REPOSITORY / "scenarios" / "suites").glob("*.yaml"))
     assert shipped and all(f"scenarios/suites/{name}" in names for name in shipped)
     assert any(name.endswith("/LICENSE") for name in names)
+    metadata = next(n for n in names if n.endswith(".dist-info/METADATA"))
+    fields = zipfile.ZipFile(wheel).read(metadata).decode().splitlines()
+    assert "License-Expression: BSD-3-Clause" in fields and "License-File: LICENSE" in fields
     entry_points = next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
     assert "testbed = testbed.cli:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
     assert not any(name.startswith(("tests/", "docs/", "benchmarks/")) for name in names)
