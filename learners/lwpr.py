@@ -134,6 +134,20 @@ def _diagonal(init_D, n: int) -> np.ndarray:
     return np.full(n, diagonal[0]) if len(diagonal) == 1 else np.array(diagonal)
 
 
+def _is_vector(value, size: int) -> bool:
+    """Whether ``value`` can go to the compiled core as it is: a contiguous float64 vector
+    of length ``size`` (NaN and infinities are the core's to find)."""
+    return (
+        type(value) is np.ndarray
+        and value.dtype is _FLOAT64
+        and value.shape == (size,)
+        and value.strides == (8,)
+    )
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+
 class LWPR:
     """Locally weighted projection regression (see the module docstring for the rules).
 
@@ -221,38 +235,79 @@ class LWPR:
         )
         self.n_learned = 0
         self.n_pruned = 0
-        self._mats = [np.zeros((INITIAL_CAPACITY, N_MATS, n, n)) for _ in range(self.n_outputs)]
-        self._vecs = [np.zeros((INITIAL_CAPACITY, N_VECS, n)) for _ in range(self.n_outputs)]
-        self._scal = [np.zeros((INITIAL_CAPACITY, N_SCAL)) for _ in range(self.n_outputs)]
-        self._n_rfs = [0] * self.n_outputs
+        # All outputs' fields, a row per output and field (layout in ``learners.lwpr_core``).
+        self._mat_state = np.zeros((self.n_outputs, INITIAL_CAPACITY, N_MATS, n, n))
+        self._vec_state = np.zeros((self.n_outputs, INITIAL_CAPACITY, N_VECS, n))
+        self._scal_state = np.zeros((self.n_outputs, INITIAL_CAPACITY, N_SCAL))
+        self._counts = np.zeros(self.n_outputs, dtype=np.int64)
+        self._pending = np.zeros(self.n_outputs, dtype=np.int64)
 
     @property
     def n_inputs(self) -> int:
         return self.low.size
+
+    @property
+    def _mats(self) -> list[np.ndarray]:
+        """Per output, its fields' matrices (views of the state: writes go through)."""
+        return list(self._mat_state)
+
+    @property
+    def _vecs(self) -> list[np.ndarray]:
+        return list(self._vec_state)
+
+    @property
+    def _scal(self) -> list[np.ndarray]:
+        return list(self._scal_state)
+
+    @property
+    def _n_rfs(self) -> list[int]:
+        """Per output, its number of receptive fields."""
+        return self._counts.tolist()
 
     def _normalise(self, x: np.ndarray) -> np.ndarray:
         return 2.0 * (x - self.low) / (self.high - self.low) - 1.0
 
     def predict_one(self, x) -> np.ndarray:
         """The activation-weighted blend of the local models at ``x``; shape (n_outputs,)."""
+        if self.core == "compiled":
+            if not _is_vector(x, self.low.size):
+                x = check_vector(x, self.n_inputs, "x")
+            out = np.empty(self.n_outputs)
+            state = (self._mat_state, self._vec_state, self._scal_state, self._counts)
+            if not core_.predict(x, self.low, self.high, *state, self._params, out):
+                check_vector(x, self.n_inputs, "x")  # raises, naming the bad value
+            return out
         z = self._normalise(check_vector(x, self.n_inputs, "x"))
-        predict = core_.predict if self.core == "compiled" else reference_predict
         return np.array(
             [
-                predict(z, self._mats[d], self._vecs[d], self._scal[d], self._n_rfs[d])
+                reference_predict(
+                    z, self._mat_state[d], self._vec_state[d], self._scal_state[d], self._counts[d]
+                )
                 for d in range(self.n_outputs)
             ]
         )
 
     def learn_one(self, x, y) -> None:
         """Update every active field, then add or prune fields (rules in the module doc)."""
+        if self.core == "compiled":
+            if not (_is_vector(x, self.low.size) and _is_vector(y, self.n_outputs)):
+                x = check_vector(x, self.n_inputs, "x")
+                y = check_vector(y, self.n_outputs, "y")
+            status = core_.update(
+                x, y, self.low, self.high, self._mat_state, self._vec_state, self._scal_state,
+                self._counts, self._pending, self._params, self._init_m, self.init_alpha,
+                self.w_gen, self.w_prune,
+            )  # fmt: skip
+            if status:
+                self._after_update(status, x, y)
+            self.n_learned += 1
+            return
         z = self._normalise(check_vector(x, self.n_inputs, "x"))
         target = check_vector(y, self.n_outputs, "y")
-        update = core_.update if self.core == "compiled" else reference_update
         for d in range(self.n_outputs):
-            mats, vecs, scal = self._mats[d], self._vecs[d], self._scal[d]
-            w_max, i_max, w_sec, i_sec = update(
-                z, target[d], mats, vecs, scal, self._n_rfs[d], self._params
+            mats, vecs, scal = self._mat_state[d], self._vec_state[d], self._scal_state[d]
+            w_max, i_max, w_sec, i_sec = reference_update(
+                z, target[d], mats, vecs, scal, self._counts[d], self._params
             )
             if w_max <= self.w_gen:
                 template = i_max if w_max > 0.1 * self.w_gen and scal[i_max, TRUST] else -1
@@ -263,15 +318,28 @@ class LWPR:
                 self._remove_field(d, i_sec if trace_sec > trace_max else i_max)
         self.n_learned += 1
 
+    def _after_update(self, status: int, x: np.ndarray, y: np.ndarray) -> None:
+        """The rare outcomes of the compiled update: a bad sample (nothing was learned),
+        pruned fields, and new fields that need room first."""
+        if status < 0:
+            check_vector(x, self.n_inputs, "x")  # one of them raises, naming the bad value
+            check_vector(y, self.n_outputs, "y")
+            return
+        self.n_pruned += status % core_.PENDING
+        if status >= core_.PENDING:
+            z = self._normalise(x)
+            for d in np.flatnonzero(self._pending != core_.NO_FIELD):
+                self._add_field(d, z, y[d], int(self._pending[d]))
+
     def _add_field(self, d: int, z: np.ndarray, y: float, template: int) -> None:
         """A new field centred on z, from ``init_D`` or from the metric of field ``template``."""
-        if self._n_rfs[d] == self._mats[d].shape[0]:
-            self._mats[d], self._vecs[d], self._scal[d] = (
-                np.concatenate([a, np.zeros_like(a)])
-                for a in (self._mats[d], self._vecs[d], self._scal[d])
+        if self._counts[d] == self._mat_state.shape[1]:
+            self._mat_state, self._vec_state, self._scal_state = (
+                np.concatenate([a, np.zeros_like(a)], axis=1)
+                for a in (self._mat_state, self._vec_state, self._scal_state)
             )
-        mats, vecs, scal = self._mats[d], self._vecs[d], self._scal[d]
-        k = self._n_rfs[d]
+        mats, vecs, scal = self._mat_state[d], self._vec_state[d], self._scal_state[d]
+        k = self._counts[d]
         n = self.n_inputs
         mats[k], vecs[k], scal[k] = 0.0, 0.0, 0.0
         if template >= 0:
@@ -294,15 +362,15 @@ class LWPR:
         vecs[k, SUM_W, :n_reg] = 1e-10
         vecs[k, N_DATA, :n_reg] = 1e-10
         vecs[k, LAMBDA, :n_reg] = self.init_lambda
-        self._n_rfs[d] = k + 1
+        self._counts[d] = k + 1
 
     def _remove_field(self, d: int, k: int) -> None:
         """Prune field k: the last field moves into its row."""
-        last = self._n_rfs[d] - 1
-        for array in (self._mats[d], self._vecs[d], self._scal[d]):
+        last = self._counts[d] - 1
+        for array in (self._mat_state[d], self._vec_state[d], self._scal_state[d]):
             array[k] = array[last]
             array[last] = 0.0
-        self._n_rfs[d] = last
+        self._counts[d] = last
         self.n_pruned += 1
 
     def stats(self) -> dict[str, float]:
@@ -310,9 +378,9 @@ class LWPR:
         fields = float(sum(self._n_rfs))
         arrays = self._mats + self._vecs + self._scal
         lambdas = [
-            self._vecs[d][k, LAMBDA, 0]
+            self._vec_state[d, k, LAMBDA, 0]
             for d in range(self.n_outputs)
-            for k in range(self._n_rfs[d])
+            for k in range(self._counts[d])
         ]
         return {
             "n_nodes": fields,
@@ -435,7 +503,9 @@ def _activations(z, mats, vecs, n_rfs) -> np.ndarray:
 
 
 def reference_update(z, y, mats, vecs, scal, n_rfs, params):
-    """numpy reference of ``lwpr_core.update`` (same arguments and result)."""
+    """numpy reference of one output's update in ``lwpr_core.update`` (``_update_output``):
+    updates the fields, returns (w_max, i_max, w_sec, i_sec); adding and pruning is left to
+    the caller."""
     w_all = _activations(z, mats, vecs, n_rfs)
     for k in np.flatnonzero(w_all > UPDATE_CUTOFF):
         w = w_all[k]
@@ -460,7 +530,7 @@ def reference_update(z, y, mats, vecs, scal, n_rfs, params):
 
 
 def reference_predict(z, mats, vecs, scal, n_rfs) -> float:
-    """numpy reference of ``lwpr_core.predict``."""
+    """numpy reference of one output's prediction in ``lwpr_core.predict``."""
     n = z.size
     w_all = _activations(z, mats, vecs, n_rfs)
     total = weights = 0.0

@@ -1,25 +1,32 @@
-"""LWPR's compiled per-sample update and prediction (numba; ``LWPR`` core="compiled").
+"""LWPR's compiled learning and prediction (numba; ``LWPR`` core="compiled").
 
-The state of one output's receptive fields lives in three arrays with a row per field (a
-capacity ``K`` of which the first ``n_rfs`` rows are in use; ``n`` inputs):
+The receptive fields of all outputs live in three arrays with a row per output ``d`` and
+field ``k`` (a capacity ``K`` per output, of which the first ``counts[d]`` rows are in use;
+``n`` inputs), so that one call learns or predicts a whole sample:
 
-- ``mats[K, 7, n, n]``: the distance metric's factor M (upper triangular, D = M^T M), D,
-  the learning rates alpha, and per projection ``j`` (row ``j``) the PLS statistics
-  SXresYres and SSXres, the projection directions U and the input reductions P;
-- ``vecs[K, 12, n]``: the centre c, the weighted input mean, and per projection the
-  regression coefficient beta, SSs2, SSYres, the memory terms H and r of the leave-one-out
-  gradient, sum_w, the cross-validated error sum sum_e_cv2, n_data, the forgetting factor
-  lambda and the last projected input s;
-- ``scal[K, 4]``: beta0 (the weighted output mean), sum_e2, trustworthy (0/1) and n_reg
-  (the number of projections in use, stored as a float).
+- ``mats[n_outputs, K, 7, n, n]``: the distance metric's factor M (upper triangular,
+  D = M^T M), D, the learning rates alpha, and per projection ``j`` (row ``j``) the PLS
+  statistics SXresYres and SSXres, the projection directions U and the input reductions P;
+- ``vecs[n_outputs, K, 12, n]``: the centre c, the weighted input mean, and per projection
+  the regression coefficient beta, SSs2, SSYres, the memory terms H and r of the
+  leave-one-out gradient, sum_w, the cross-validated error sum sum_e_cv2, n_data, the
+  forgetting factor lambda and the last projected input s;
+- ``scal[n_outputs, K, 4]``: beta0 (the weighted output mean), sum_e2, trustworthy (0/1)
+  and n_reg (the number of projections in use, stored as a float).
 
-The update of every field is the one written out in ``learners.lwpr``; the numpy code
-there stays the reference, and tests/learners/test_lwpr.py checks that both agree. Adding
-and pruning fields is rare bookkeeping and stays in Python, shared by both cores.
-Compilation is cached on disk (``learners.jit``).
+``update`` learns one sample: it normalises the input, updates every active field of every
+output and adds or prunes fields, all in one call with no allocation per field (the
+scratch arrays are made once per call). A field that does not fit in the capacity is left
+to Python, which grows the arrays (``pending``). ``predict`` blends the fields of every
+output. The rules are the ones written out in ``learners.lwpr``; the numpy code there stays
+the reference, and tests/learners/test_lwpr.py checks that both agree. Every expression is
+evaluated in the reference's order, so the two differ only where numpy's own reductions
+round differently. Compilation is cached on disk (``learners.jit``).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -42,215 +49,67 @@ N_PARAMS = 8
 
 #: A field learns from a sample only when its activation exceeds this (library heuristic).
 UPDATE_CUTOFF = 0.001
+#: ``pending[d]`` when output d needs no new field after ``update``.
+NO_FIELD = -2
+#: ``update`` returns the fields pruned plus this times the outputs with a pending field.
+PENDING = 1 << 20
+#: exp(-q / 2) is exactly 0.0 in float64 beyond this q.
+Q_UNDERFLOW = 1491.0
 
 
 @njit(cache=True)
-def activation(offset, mats, k):
-    """Gaussian kernel w = exp(-q / 2), q = offset^T D offset, of field ``k`` (``offset``:
-    the input minus the field's centre)."""
-    n = offset.size
-    q = 0.0
-    for i in range(n):
-        row = 0.0
-        for j in range(n):
-            row += mats[k, D_, i, j] * offset[j]
-        q += offset[i] * row
-    return np.exp(-0.5 * q)
+def normalise(x, low, high, z):
+    """z = 2 (x - low) / (high - low) - 1, as numpy evaluates it; False (z unfinished) when x
+    holds a NaN or an infinity."""
+    for i in range(x.size):
+        if not math.isfinite(x[i]):
+            return False
+        z[i] = 2.0 * (x[i] - low[i]) / (high[i] - low[i]) - 1.0
+    return True
 
 
 @njit(cache=True)
-def _project(x, mats, k, n_reg, s):
-    """PLS projections s_j = u_j^T x_j of the mean-zero input, x_{j+1} = x_j - p_j s_j."""
-    n = x.size
-    residual = x.copy()
-    for j in range(n_reg):
-        value = 0.0
-        for i in range(n):
-            value += mats[k, U_, j, i] * residual[i]
-        s[j] = value
-        for i in range(n):
-            residual[i] -= mats[k, P_, j, i] * value
-
-
-@njit(cache=True)
-def _update_regression(k, xmz, ymz, w, mats, vecs, scal, n_in):
-    """Incremental PLS of field k on one sample; returns (e_cv, e) of the last trusted
-    projection count (the leave-one-out and the fitted error)."""
-    n_reg = int(scal[k, NREG])
-    s = np.empty(n_reg)
-    xres = np.empty((n_reg, n_in))
-    residual = xmz.copy()
-    for j in range(n_reg):
-        for i in range(n_in):
-            xres[j, i] = residual[i]
-        value = 0.0
-        for i in range(n_in):
-            value += mats[k, U_, j, i] * residual[i]
-        s[j] = value
-        for i in range(n_in):
-            residual[i] -= mats[k, P_, j, i] * value
-    e_cv = np.empty(n_reg)
-    fitted = 0.0
-    for j in range(n_reg):
-        fitted += vecs[k, BETA, j] * s[j]
-        vecs[k, SUM_W, j] = vecs[k, SUM_W, j] * vecs[k, LAMBDA, j] + w
-        e_cv[j] = ymz - fitted
-    for j in range(n_reg):
-        lam = vecs[k, LAMBDA, j]
-        target = ymz if j == 0 else e_cv[j - 1]
-        slow = 0.9 + 0.1 * lam
-        norm = 0.0
-        for i in range(n_in):
-            value = mats[k, SXY, j, i] * slow + w * target * xres[j, i]
-            mats[k, SXY, j, i] = value
-            norm += value * value
-        if norm > 1e-24:
-            scale = 1.0 / np.sqrt(norm)
-            for i in range(n_in):
-                mats[k, U_, j, i] = mats[k, SXY, j, i] * scale
-        vecs[k, SSS2, j] = lam * vecs[k, SSS2, j] + w * s[j] * s[j]
-        vecs[k, SSY, j] = lam * vecs[k, SSY, j] + w * target * s[j]
-        inverse = 1.0 / vecs[k, SSS2, j]
-        for i in range(n_in):
-            mats[k, SSX, j, i] = lam * mats[k, SSX, j, i] + w * s[j] * xres[j, i]
-            mats[k, P_, j, i] = mats[k, SSX, j, i] * inverse
-        vecs[k, BETA, j] = vecs[k, SSY, j] * inverse
-    s_new = np.empty(n_reg)
-    _project(xmz, mats, k, n_reg, s_new)
-    for j in range(n_reg):
-        vecs[k, S_, j] = s_new[j]
-    used = n_reg if vecs[k, N_DATA, n_reg - 1] > 2.0 * n_in else n_reg - 1
-    prediction = 0.0
-    for j in range(used):
-        prediction += vecs[k, BETA, j] * s_new[j]
-    e_cv_used = e_cv[used - 1] if used > 0 else ymz
-    e = ymz - prediction
-    if vecs[k, N_DATA, 0] * (1.0 - vecs[k, LAMBDA, 0]) > 0.1:
-        scal[k, SUM_E2] = scal[k, SUM_E2] * vecs[k, LAMBDA, n_reg - 1] + w * e * e
-        for j in range(n_reg):
-            vecs[k, SUM_ECV2, j] = vecs[k, SUM_ECV2, j] * vecs[k, LAMBDA, j] + w * e_cv[j] ** 2
-    if vecs[k, N_DATA, 0] > 2.0 * n_in:
-        scal[k, TRUST] = 1.0
-    return e_cv_used, e
-
-
-@njit(cache=True)
-def _update_distance_metric(k, dx, w, e_cv, e, mats, vecs, scal, params, n_in):
-    """One gradient step on M against the penalised leave-one-out cost, and the memory
-    terms H and r (the rules in the ``learners.lwpr`` docstring)."""
-    n_reg = int(scal[k, NREG])
-    lam0 = vecs[k, LAMBDA, 0]
-    if not vecs[k, N_DATA, 0] * (1.0 - lam0) > 0.1:
-        return
-    ok = np.empty(n_reg, dtype=np.bool_)
-    for j in range(n_reg):
-        ok[j] = vecs[k, N_DATA, j] * (1.0 - lam0) > 0.1
-    h = 0.0
-    for j in range(n_reg):
-        if ok[j]:
-            h += vecs[k, S_, j] ** 2 / vecs[k, SSS2, j]
-    h *= w
-    big_w = vecs[k, SUM_W, 0]
-    if n_reg == 1 or vecs[k, N_DATA, n_reg - 1] > 2.0 * n_in:
-        big_e = vecs[k, SUM_ECV2, n_reg - 1]
-    else:
-        big_e = vecs[k, SUM_ECV2, n_reg - 2]
-    transient = min(1.0, (scal[k, SUM_E2] / (big_e + 1e-10)) ** 4)
-    d_j1_dw = -big_e / big_w + e_cv * e_cv
-    for j in range(n_reg):
-        if ok[j]:
-            ps = vecs[k, S_, j] / vecs[k, SSS2, j]
-            d_j1_dw -= 2.0 * ps * e * vecs[k, H_, j] + 2.0 * ps * ps * vecs[k, R_, j]
-    d_j1_dw /= big_w
-    w_over_big_w = w / big_w
-    dwdq = -0.5 * w
-    penalty = params[PENALTY]
-    diag_only = params[DIAG_ONLY] != 0.0
-    grad = np.zeros((n_in, n_in))
-    largest = 0.0
-    for a in range(n_in):
-        for b in range(a, n_in):
-            if diag_only and b != a:
-                continue
-            largest = max(largest, abs(mats[k, M_, a, b]))
-            # dq/dM_ab = 2 dx_b sum_{i>=a} M_ai dx_i; dJ2/dM_ab = 4 penalty sum_i D_ib M_ai.
-            dq = 0.0
-            dj2 = 0.0
-            if diag_only:
-                dq = 2.0 * mats[k, M_, a, a] * dx[a] * dx[a]
-                dj2 = 4.0 * penalty * mats[k, D_, a, a] * mats[k, M_, a, a]
-            else:
-                for i in range(a, n_in):
-                    dq += mats[k, M_, a, i] * dx[i]
-                    dj2 += mats[k, D_, i, b] * mats[k, M_, a, i]
-                dq *= 2.0 * dx[b]
-                dj2 *= 4.0 * penalty
-            grad[a, b] = w_over_big_w * dj2 + dq * dwdq * d_j1_dw
-    for a in range(n_in):
-        for b in range(a, n_in):
-            if diag_only and b != a:
-                continue
-            step = mats[k, ALPHA, a, b] * transient * grad[a, b]
-            if step > 0.1 * largest:
-                mats[k, ALPHA, a, b] *= 0.5
-            else:
-                mats[k, M_, a, b] -= step
-    for a in range(n_in):
-        for b in range(n_in):
-            value = 0.0
-            for i in range(min(a, b) + 1):
-                value += mats[k, M_, i, a] * mats[k, M_, i, b]
-            mats[k, D_, a, b] = value
-    for j in range(n_reg):
-        if ok[j]:
-            lam = vecs[k, LAMBDA, j]
-            s = vecs[k, S_, j]
-            vecs[k, H_, j] = lam * vecs[k, H_, j] + (w / (1.0 - h)) * s * e_cv * transient
-            vecs[k, R_, j] = (
-                lam * vecs[k, R_, j] + (w * w * e_cv * e_cv / (1.0 - h)) * s * s * transient
-            )
-
-
-@njit(cache=True)
-def _maybe_add_projection(k, mats, vecs, scal, params, n_in):
-    """Add a PLS projection when the last one still cut the cross-validated error enough."""
-    n_reg = int(scal[k, NREG])
-    if n_reg >= n_in:
-        return
-    last = vecs[k, SUM_ECV2, n_reg - 1] / vecs[k, SUM_W, n_reg - 1] + 1e-10
-    before = vecs[k, SUM_ECV2, n_reg - 2] / vecs[k, SUM_W, n_reg - 2] + 1e-10
-    if (
-        last < params[ADD_THRESHOLD] * before
-        and vecs[k, N_DATA, n_reg - 1] > 0.99 * vecs[k, N_DATA, 0]
-        and vecs[k, N_DATA, n_reg - 1] * (1.0 - vecs[k, LAMBDA, n_reg - 1]) > 0.5
-    ):
-        j = n_reg
-        for i in range(n_in):
-            for plane in (SXY, SSX, U_, P_):
-                mats[k, plane, j, i] = 0.0
-        mats[k, U_, j, j] = 1.0
-        mats[k, P_, j, j] = 1.0
-        for row in (BETA, SSY, H_, R_, SUM_ECV2, N_DATA, S_):
-            vecs[k, row, j] = 0.0
-        vecs[k, SSS2, j] = params[INIT_S2]
-        vecs[k, SUM_W, j] = 1e-10
-        vecs[k, LAMBDA, j] = params[INIT_LAMBDA]
-        scal[k, NREG] = n_reg + 1
-
-
-@njit(cache=True)
-def update(z, y, mats, vecs, scal, n_rfs, params):
+def _update_output(
+    z, y, mats, vecs, scal, n_rfs, params, q_limit, dx, xmz, s, e_cv, residual, xres
+):
     """One sample's update of every field of one output; returns the largest and second
-    largest activations and their fields, (w_max, i_max, w_sec, i_sec) (-1: none)."""
+    largest activations and their fields, (w_max, i_max, w_sec, i_sec) (-1: none).
+
+    ``dx``, ``xmz``, ``s``, ``e_cv``, ``residual`` (n) and ``xres`` (n x n) are scratch.
+    The whole update of a field is written out here rather than in helper functions:
+    every array a numba function receives costs two atomic reference-count operations per
+    call, which were half the time of a sample when each step was a function of its own.
+
+    A field whose q exceeds ``q_limit`` is passed over: its activation is below the update
+    cutoff, w_gen / 10 and w_prune, so it neither learns nor can be the field that a new
+    one copies, nor one of a pruned pair; the rules read the returned activations only
+    above those thresholds.
+    """
     n_in = z.size
-    dx = np.empty(n_in)
-    xmz = np.empty(n_in)
+    diag_only = params[DIAG_ONLY] != 0.0
+    update_d = params[UPDATE_D] != 0.0
+    penalty = params[PENALTY]
     w_max, w_sec = 0.0, 0.0
     i_max, i_sec = -1, -1
     for k in range(n_rfs):
+        # Activation w = exp(-q / 2), q = dx^T D dx, dx = z - c. A diagonal metric's
+        # off-diagonal entries are exact zeros (nothing moves them), and adding their zero
+        # products changes no sum, so that case skips them.
         for i in range(n_in):
             dx[i] = z[i] - vecs[k, C_, i]
-        w = activation(dx, mats, k)
+        q = 0.0
+        if diag_only:
+            for i in range(n_in):
+                q += dx[i] * (mats[k, D_, i, i] * dx[i])
+        else:
+            for i in range(n_in):
+                row = 0.0
+                for j in range(n_in):
+                    row += mats[k, D_, i, j] * dx[j]
+                q += dx[i] * row
+        if q > q_limit:
+            continue
+        w = np.exp(-0.5 * q)
         if w > w_max:
             w_sec, i_sec = w_max, i_max
             w_max, i_max = w, k
@@ -258,6 +117,8 @@ def update(z, y, mats, vecs, scal, n_rfs, params):
             w_sec, i_sec = w, k
         if not w > UPDATE_CUTOFF:
             continue
+
+        # Means.
         weight_sum = vecs[k, SUM_W, 0] * vecs[k, LAMBDA, 0]
         inverse = 1.0 / (weight_sum + w)
         for i in range(n_in):
@@ -266,11 +127,178 @@ def update(z, y, mats, vecs, scal, n_rfs, params):
             xmz[i] = z[i] - mean
         scal[k, BETA0] = (weight_sum * scal[k, BETA0] + w * y) * inverse
         ymz = y - scal[k, BETA0]
-        e_cv, e = _update_regression(k, xmz, ymz, w, mats, vecs, scal, n_in)
-        if params[UPDATE_D] != 0.0:
-            _update_distance_metric(k, dx, w, e_cv, e, mats, vecs, scal, params, n_in)
-        _maybe_add_projection(k, mats, vecs, scal, params, n_in)
-        for j in range(int(scal[k, NREG])):
+
+        # Incremental PLS: the projections with the old U and P, the leave-one-out errors,
+        # the statistics and the new U, P and beta.
+        n_reg = int(scal[k, NREG])
+        for i in range(n_in):
+            residual[i] = xmz[i]
+        for j in range(n_reg):
+            for i in range(n_in):
+                xres[j, i] = residual[i]
+            value = 0.0
+            for i in range(n_in):
+                value += mats[k, U_, j, i] * residual[i]
+            s[j] = value
+            for i in range(n_in):
+                residual[i] -= mats[k, P_, j, i] * value
+        fitted = 0.0
+        for j in range(n_reg):
+            fitted += vecs[k, BETA, j] * s[j]
+            vecs[k, SUM_W, j] = vecs[k, SUM_W, j] * vecs[k, LAMBDA, j] + w
+            e_cv[j] = ymz - fitted
+        for j in range(n_reg):
+            lam = vecs[k, LAMBDA, j]
+            target = ymz if j == 0 else e_cv[j - 1]
+            slow = 0.9 + 0.1 * lam
+            norm = 0.0
+            for i in range(n_in):
+                value = mats[k, SXY, j, i] * slow + w * target * xres[j, i]
+                mats[k, SXY, j, i] = value
+                norm += value * value
+            if norm > 1e-24:
+                scale = 1.0 / np.sqrt(norm)
+                for i in range(n_in):
+                    mats[k, U_, j, i] = mats[k, SXY, j, i] * scale
+            vecs[k, SSS2, j] = lam * vecs[k, SSS2, j] + w * s[j] * s[j]
+            vecs[k, SSY, j] = lam * vecs[k, SSY, j] + w * target * s[j]
+            inverse = 1.0 / vecs[k, SSS2, j]
+            for i in range(n_in):
+                mats[k, SSX, j, i] = lam * mats[k, SSX, j, i] + w * s[j] * xres[j, i]
+                mats[k, P_, j, i] = mats[k, SSX, j, i] * inverse
+            vecs[k, BETA, j] = vecs[k, SSY, j] * inverse
+        # The projections with the new U and P (kept in S_ for the metric update).
+        for i in range(n_in):
+            residual[i] = xmz[i]
+        for j in range(n_reg):
+            value = 0.0
+            for i in range(n_in):
+                value += mats[k, U_, j, i] * residual[i]
+            vecs[k, S_, j] = value
+            for i in range(n_in):
+                residual[i] -= mats[k, P_, j, i] * value
+        used = n_reg if vecs[k, N_DATA, n_reg - 1] > 2.0 * n_in else n_reg - 1
+        prediction = 0.0
+        for j in range(used):
+            prediction += vecs[k, BETA, j] * vecs[k, S_, j]
+        e_cv_used = e_cv[used - 1] if used > 0 else ymz
+        e = ymz - prediction
+        if vecs[k, N_DATA, 0] * (1.0 - vecs[k, LAMBDA, 0]) > 0.1:
+            scal[k, SUM_E2] = scal[k, SUM_E2] * vecs[k, LAMBDA, n_reg - 1] + w * e * e
+            for j in range(n_reg):
+                vecs[k, SUM_ECV2, j] = vecs[k, SUM_ECV2, j] * vecs[k, LAMBDA, j] + w * e_cv[j] ** 2
+        if vecs[k, N_DATA, 0] > 2.0 * n_in:
+            scal[k, TRUST] = 1.0
+
+        # Distance metric: one gradient step on M against the penalised leave-one-out
+        # cost, and the memory terms H and r. Projection j's derivative counts when
+        # n_data_j (1 - lambda_0) > 0.1 (nothing here changes n_data or lambda, so the
+        # test is repeated where it is needed).
+        lam0 = vecs[k, LAMBDA, 0]
+        if update_d and vecs[k, N_DATA, 0] * (1.0 - lam0) > 0.1:
+            e_cv_k = e_cv_used
+            h = 0.0
+            for j in range(n_reg):
+                if vecs[k, N_DATA, j] * (1.0 - lam0) > 0.1:
+                    h += vecs[k, S_, j] ** 2 / vecs[k, SSS2, j]
+            h *= w
+            big_w = vecs[k, SUM_W, 0]
+            if n_reg == 1 or vecs[k, N_DATA, n_reg - 1] > 2.0 * n_in:
+                big_e = vecs[k, SUM_ECV2, n_reg - 1]
+            else:
+                big_e = vecs[k, SUM_ECV2, n_reg - 2]
+            transient = min(1.0, (scal[k, SUM_E2] / (big_e + 1e-10)) ** 4)
+            d_j1_dw = -big_e / big_w + e_cv_k * e_cv_k
+            for j in range(n_reg):
+                if vecs[k, N_DATA, j] * (1.0 - lam0) > 0.1:
+                    ps = vecs[k, S_, j] / vecs[k, SSS2, j]
+                    d_j1_dw -= 2.0 * ps * e * vecs[k, H_, j] + 2.0 * ps * ps * vecs[k, R_, j]
+            d_j1_dw /= big_w
+            w_over_big_w = w / big_w
+            dwdq = -0.5 * w
+            largest = 0.0
+            if diag_only:
+                # Element a's gradient reads M_aa and D_aa only, so each element steps as
+                # soon as its gradient is known; D stays diagonal, D_aa = M_aa^2.
+                for a in range(n_in):
+                    largest = max(largest, abs(mats[k, M_, a, a]))
+                for a in range(n_in):
+                    dq = 2.0 * mats[k, M_, a, a] * dx[a] * dx[a]
+                    dj2 = 4.0 * penalty * mats[k, D_, a, a] * mats[k, M_, a, a]
+                    grad = w_over_big_w * dj2 + dq * dwdq * d_j1_dw
+                    step = mats[k, ALPHA, a, a] * transient * grad
+                    if step > 0.1 * largest:
+                        mats[k, ALPHA, a, a] *= 0.5
+                    else:
+                        mats[k, M_, a, a] -= step
+                    mats[k, D_, a, a] = mats[k, M_, a, a] * mats[k, M_, a, a]
+            else:
+                # dq/dM_ab = 2 dx_b sum_{i>=a} M_ai dx_i; dJ2/dM_ab = 4 penalty sum_i D_ib
+                # M_ai (the gradient in xres, free now).
+                for a in range(n_in):
+                    for b in range(a, n_in):
+                        largest = max(largest, abs(mats[k, M_, a, b]))
+                        dq = 0.0
+                        dj2 = 0.0
+                        for i in range(a, n_in):
+                            dq += mats[k, M_, a, i] * dx[i]
+                            dj2 += mats[k, D_, i, b] * mats[k, M_, a, i]
+                        dq *= 2.0 * dx[b]
+                        dj2 *= 4.0 * penalty
+                        xres[a, b] = w_over_big_w * dj2 + dq * dwdq * d_j1_dw
+                for a in range(n_in):
+                    for b in range(a, n_in):
+                        step = mats[k, ALPHA, a, b] * transient * xres[a, b]
+                        if step > 0.1 * largest:
+                            mats[k, ALPHA, a, b] *= 0.5
+                        else:
+                            mats[k, M_, a, b] -= step
+                for a in range(n_in):
+                    for b in range(a, n_in):
+                        value = 0.0
+                        for i in range(a + 1):
+                            value += mats[k, M_, i, a] * mats[k, M_, i, b]
+                        mats[k, D_, a, b] = value
+                        mats[k, D_, b, a] = value
+            for j in range(n_reg):
+                if vecs[k, N_DATA, j] * (1.0 - lam0) > 0.1:
+                    lam = vecs[k, LAMBDA, j]
+                    s_j = vecs[k, S_, j]
+                    vecs[k, H_, j] = (
+                        lam * vecs[k, H_, j] + (w / (1.0 - h)) * s_j * e_cv_k * transient
+                    )
+                    vecs[k, R_, j] = (
+                        lam * vecs[k, R_, j]
+                        + (w * w * e_cv_k * e_cv_k / (1.0 - h)) * s_j * s_j * transient
+                    )
+
+        # Another projection when the last one still cut the cross-validated error enough.
+        if n_reg < n_in:
+            last = vecs[k, SUM_ECV2, n_reg - 1] / vecs[k, SUM_W, n_reg - 1] + 1e-10
+            before = vecs[k, SUM_ECV2, n_reg - 2] / vecs[k, SUM_W, n_reg - 2] + 1e-10
+            if (
+                last < params[ADD_THRESHOLD] * before
+                and vecs[k, N_DATA, n_reg - 1] > 0.99 * vecs[k, N_DATA, 0]
+                and vecs[k, N_DATA, n_reg - 1] * (1.0 - vecs[k, LAMBDA, n_reg - 1]) > 0.5
+            ):
+                j = n_reg
+                for i in range(n_in):
+                    mats[k, SXY, j, i] = 0.0
+                    mats[k, SSX, j, i] = 0.0
+                    mats[k, U_, j, i] = 0.0
+                    mats[k, P_, j, i] = 0.0
+                mats[k, U_, j, j] = 1.0
+                mats[k, P_, j, j] = 1.0
+                for row in (BETA, SSY, H_, R_, SUM_ECV2, N_DATA, S_):
+                    vecs[k, row, j] = 0.0
+                vecs[k, SSS2, j] = params[INIT_S2]
+                vecs[k, SUM_W, j] = 1e-10
+                vecs[k, LAMBDA, j] = params[INIT_LAMBDA]
+                n_reg += 1
+                scal[k, NREG] = n_reg
+
+        # Forgetting.
+        for j in range(n_reg):
             lam = vecs[k, LAMBDA, j]
             vecs[k, N_DATA, j] = vecs[k, N_DATA, j] * lam + 1.0
             vecs[k, LAMBDA, j] = params[TAU_LAMBDA] * lam + params[FINAL_LAMBDA] * (
@@ -280,30 +308,174 @@ def update(z, y, mats, vecs, scal, n_rfs, params):
 
 
 @njit(cache=True)
-def predict(z, mats, vecs, scal, n_rfs):
-    """Activation-weighted mean of the trustworthy fields' local linear predictions at z
-    (0 when no trustworthy field is active)."""
-    n_in = z.size
+def add_field(mats, vecs, scal, k, z, y, template, init_m, init_alpha, params):
+    """Row k becomes a new field centred on z: from ``init_m`` (the factor of init_D) and
+    ``init_alpha``, or with the metric, learning rates, beta0 and projection count of field
+    ``template`` (>= 0). One output's arrays."""
+    n = z.size
+    mats[k, :, :, :] = 0.0
+    vecs[k, :, :] = 0.0
+    scal[k, :] = 0.0
+    if template >= 0:
+        for plane in (M_, D_, ALPHA):
+            for a in range(n):
+                for b in range(n):
+                    mats[k, plane, a, b] = mats[template, plane, a, b]
+        scal[k, BETA0] = scal[template, BETA0]
+        n_reg = int(scal[template, NREG])
+    else:
+        for a in range(n):
+            for b in range(n):
+                mats[k, M_, a, b] = init_m[a, b]
+                value = 0.0
+                for i in range(n):
+                    value += init_m[i, a] * init_m[i, b]
+                mats[k, D_, a, b] = value
+                mats[k, ALPHA, a, b] = init_alpha
+        scal[k, BETA0] = y
+        n_reg = 2 if n > 1 else 1
+    scal[k, NREG] = n_reg
+    for i in range(n):
+        vecs[k, C_, i] = z[i]
+    for j in range(n_reg):
+        mats[k, U_, j, j] = 1.0
+        mats[k, P_, j, j] = 1.0
+        vecs[k, SSS2, j] = params[INIT_S2]
+        vecs[k, SUM_W, j] = 1e-10
+        vecs[k, N_DATA, j] = 1e-10
+        vecs[k, LAMBDA, j] = params[INIT_LAMBDA]
+
+
+@njit(cache=True)
+def _remove_field(mats, vecs, scal, k, last):
+    """Prune field k: the last field (row ``last``) moves into its row."""
+    mats[k, :, :, :] = mats[last]
+    vecs[k, :, :] = vecs[last]
+    scal[k, :] = scal[last]
+    mats[last, :, :, :] = 0.0
+    vecs[last, :, :] = 0.0
+    scal[last, :] = 0.0
+
+
+@njit(cache=True)
+def update(
+    x, y, low, high, mats, vecs, scal, counts, pending, params, init_m, init_alpha, w_gen, w_prune
+):
+    """Learn the sample (x, y) (x in the input box's units): update every active field of
+    every output, then add or prune that output's fields.
+
+    Returns -1, having changed nothing, when x or y holds a NaN or an infinity. Otherwise
+    the number of fields pruned plus ``PENDING`` times the number of outputs that need a
+    new field but have no free row: for those ``pending[d]`` is the field whose metric
+    the new one copies (-1: from init_D), for the others ``NO_FIELD``.
+    """
+    n_in = x.size
+    z = np.empty(n_in)
+    if not normalise(x, low, high, z):
+        return -1
+    for d in range(y.size):
+        if not math.isfinite(y[d]):
+            return -1
+    dx, xmz, s = np.empty(n_in), np.empty(n_in), np.empty(n_in)
+    e_cv, residual = np.empty(n_in), np.empty(n_in)
+    xres = np.empty((n_in, n_in))
+    floor = min(UPDATE_CUTOFF, 0.1 * w_gen, w_prune)
+    # exp(-q / 2) < floor / 1.6 beyond it: a margin far above exp's rounding.
+    q_limit = min(-2.0 * math.log(floor) + 1.0, Q_UNDERFLOW)
+    capacity = mats.shape[1]
+    status = 0
+    for d in range(y.size):
+        pending[d] = NO_FIELD
+        n_rfs = counts[d]
+        w_max, i_max, w_sec, i_sec = _update_output(
+            z,
+            y[d],
+            mats[d],
+            vecs[d],
+            scal[d],
+            n_rfs,
+            params,
+            q_limit,
+            dx,
+            xmz,
+            s,
+            e_cv,
+            residual,
+            xres,
+        )
+        if w_max <= w_gen:
+            template = -1
+            if w_max > 0.1 * w_gen and scal[d, i_max, TRUST] != 0.0:
+                template = i_max
+            if n_rfs == capacity:
+                pending[d] = template
+                status += PENDING
+            else:
+                add_field(
+                    mats[d], vecs[d], scal[d], n_rfs, z, y[d], template, init_m, init_alpha, params
+                )
+                counts[d] = n_rfs + 1
+        elif w_sec > w_prune:
+            trace_max = 0.0
+            trace_sec = 0.0
+            for i in range(n_in):
+                trace_max += mats[d, i_max, D_, i, i]
+                trace_sec += mats[d, i_sec, D_, i, i]
+            _remove_field(
+                mats[d], vecs[d], scal[d], i_sec if trace_sec > trace_max else i_max, n_rfs - 1
+            )
+            counts[d] = n_rfs - 1
+            status += 1
+    return status
+
+
+@njit(cache=True)
+def predict(x, low, high, mats, vecs, scal, counts, params, out):
+    """``out[d]``: output d's activation-weighted mean of the trustworthy fields' local linear
+    predictions at x (0 when no trustworthy field is active). False, with ``out``
+    unfinished, when x holds a NaN or an infinity."""
+    n_in = x.size
+    z = np.empty(n_in)
+    if not normalise(x, low, high, z):
+        return False
     dx = np.empty(n_in)
-    total, weights = 0.0, 0.0
-    for k in range(n_rfs):
-        if scal[k, TRUST] == 0.0:
-            continue
-        for i in range(n_in):
-            dx[i] = z[i] - vecs[k, C_, i]
-        w = activation(dx, mats, k)
-        if not w > 0.0:
-            continue
-        n_reg = int(scal[k, NREG])
-        if vecs[k, N_DATA, n_reg - 1] <= 2.0 * n_in:
-            n_reg -= 1
-        for i in range(n_in):
-            dx[i] = z[i] - vecs[k, MEAN_X, i]
-        s = np.empty(max(n_reg, 1))
-        _project(dx, mats, k, n_reg, s)
-        local = scal[k, BETA0]
-        for j in range(n_reg):
-            local += vecs[k, BETA, j] * s[j]
-        total += w * local
-        weights += w
-    return total / weights if weights > 0.0 else 0.0
+    diag_only = params[DIAG_ONLY] != 0.0
+    for d in range(out.size):
+        total, weights = 0.0, 0.0
+        for k in range(counts[d]):
+            if scal[d, k, TRUST] == 0.0:
+                continue
+            for i in range(n_in):
+                dx[i] = z[i] - vecs[d, k, C_, i]
+            q = 0.0
+            if diag_only:  # as in _update_output
+                for i in range(n_in):
+                    q += dx[i] * (mats[d, k, D_, i, i] * dx[i])
+            else:
+                for i in range(n_in):
+                    row = 0.0
+                    for j in range(n_in):
+                        row += mats[d, k, D_, i, j] * dx[j]
+                    q += dx[i] * row
+            if q > Q_UNDERFLOW:
+                continue  # w = 0
+            w = np.exp(-0.5 * q)
+            if not w > 0.0:
+                continue
+            n_reg = int(scal[d, k, NREG])
+            if vecs[d, k, N_DATA, n_reg - 1] <= 2.0 * n_in:
+                n_reg -= 1
+            for i in range(n_in):
+                dx[i] = z[i] - vecs[d, k, MEAN_X, i]
+            local = scal[d, k, BETA0]
+            for j in range(n_reg):
+                value = 0.0
+                for i in range(n_in):
+                    value += mats[d, k, U_, j, i] * dx[i]
+                local += vecs[d, k, BETA, j] * value
+                for i in range(n_in):
+                    dx[i] -= mats[d, k, P_, j, i] * value
+            total += w * local
+            weights += w
+        out[d] = total / weights if weights > 0.0 else 0.0
+    return True
