@@ -264,6 +264,17 @@ class LWPR:
         """Per output, its number of receptive fields."""
         return self._counts.tolist()
 
+    def _core_constants(self) -> np.ndarray:
+        """The settings as the compiled core takes them, packed on first use."""
+        try:
+            return self._constants
+        except AttributeError:
+            self._constants = core_.pack_constants(
+                self._params, self.w_gen, self.w_prune, self.init_alpha, self.low, self.high,
+                self._init_m,
+            )  # fmt: skip
+            return self._constants
+
     def _normalise(self, x: np.ndarray) -> np.ndarray:
         return 2.0 * (x - self.low) / (self.high - self.low) - 1.0
 
@@ -274,7 +285,7 @@ class LWPR:
                 x = check_vector(x, self.n_inputs, "x")
             out = np.empty(self.n_outputs)
             state = (self._mat_state, self._vec_state, self._scal_state, self._counts)
-            if not core_.predict(x, self.low, self.high, *state, self._params, out):
+            if not core_.predict(x, *state, self._core_constants(), out):
                 check_vector(x, self.n_inputs, "x")  # raises, naming the bad value
             return out
         z = self._normalise(check_vector(x, self.n_inputs, "x"))
@@ -294,9 +305,8 @@ class LWPR:
                 x = check_vector(x, self.n_inputs, "x")
                 y = check_vector(y, self.n_outputs, "y")
             status = core_.update(
-                x, y, self.low, self.high, self._mat_state, self._vec_state, self._scal_state,
-                self._counts, self._pending, self._params, self._init_m, self.init_alpha,
-                self.w_gen, self.w_prune,
+                x, y, self._mat_state, self._vec_state, self._scal_state, self._counts,
+                self._pending, self._core_constants(),
             )  # fmt: skip
             if status:
                 self._after_update(status, x, y)

@@ -41,11 +41,18 @@ N_VECS = 12
 # Columns of ``scal``.
 BETA0, SUM_E2, TRUST, NREG = range(4)
 N_SCAL = 4
-# Entries of ``params``.
+# Entries of ``constants``: the rules' parameters, then w_gen, w_prune, init_alpha, and
+# from LOW on the input box's low and high corners and the factor of init_D (row-major).
 PENALTY, UPDATE_D, DIAG_ONLY, ADD_THRESHOLD, INIT_S2, INIT_LAMBDA, TAU_LAMBDA, FINAL_LAMBDA = range(
     8
 )
 N_PARAMS = 8
+W_GEN, W_PRUNE, INIT_ALPHA, LOW = range(N_PARAMS, N_PARAMS + 4)
+# Rows of the scratch array ``work`` (n + 6 rows of n): the normalised input, the input
+# minus a field's centre, minus its mean, the projections, the leave-one-out errors, the
+# PLS residual, and from XRES on the residual input of each projection (or the metric's
+# gradient).
+Z, DX, XMZ, S, ECV, RESIDUAL, XRES = range(7)
 
 #: A field learns from a sample only when its activation exceeds this (library heuristic).
 UPDATE_CUTOFF = 0.001
@@ -57,25 +64,33 @@ PENDING = 1 << 20
 Q_UNDERFLOW = 1491.0
 
 
+def pack_constants(params, w_gen, w_prune, init_alpha, low, high, init_m) -> np.ndarray:
+    """The ``constants`` array of ``update`` and ``predict`` (one array: each array a
+    compiled function is called with from Python costs about 0.1 us)."""
+    head = np.array([w_gen, w_prune, init_alpha], dtype=np.float64)
+    return np.concatenate([params, head, low, high, np.ravel(init_m)]).astype(np.float64)
+
+
 @njit(cache=True)
-def normalise(x, low, high, z):
+def normalise(x, constants, z):
     """z = 2 (x - low) / (high - low) - 1, as numpy evaluates it; False (z unfinished) when x
     holds a NaN or an infinity."""
-    for i in range(x.size):
+    n = x.size
+    for i in range(n):
         if not math.isfinite(x[i]):
             return False
-        z[i] = 2.0 * (x[i] - low[i]) / (high[i] - low[i]) - 1.0
+        low, high = constants[LOW + i], constants[LOW + n + i]
+        z[i] = 2.0 * (x[i] - low) / (high - low) - 1.0
     return True
 
 
 @njit(cache=True)
-def _update_output(
-    z, y, mats, vecs, scal, n_rfs, params, q_limit, dx, xmz, s, e_cv, residual, xres
-):
+def _update_output(d, y, mats, vecs, scal, n_rfs, constants, q_limit, work, active, weights):
     """One sample's update of every field of one output; returns the largest and second
     largest activations and their fields, (w_max, i_max, w_sec, i_sec) (-1: none).
 
-    ``dx``, ``xmz``, ``s``, ``e_cv``, ``residual`` (n) and ``xres`` (n x n) are scratch.
+    ``work`` holds the normalised input (row ``Z``) and the scratch rows; ``active`` and
+    ``weights`` (one entry per field) are scratch too.
     The whole update of a field is written out here rather than in helper functions:
     every array a numba function receives costs two atomic reference-count operations per
     call, which were half the time of a sample when each step was a function of its own.
@@ -85,28 +100,29 @@ def _update_output(
     one copies, nor one of a pruned pair; the rules read the returned activations only
     above those thresholds.
     """
-    n_in = z.size
-    diag_only = params[DIAG_ONLY] != 0.0
-    update_d = params[UPDATE_D] != 0.0
-    penalty = params[PENALTY]
+    n_in = work.shape[1]
+    diag_only = constants[DIAG_ONLY] != 0.0
+    update_d = constants[UPDATE_D] != 0.0
+    penalty = constants[PENALTY]
     w_max, w_sec = 0.0, 0.0
     i_max, i_sec = -1, -1
+    n_active = 0
     for k in range(n_rfs):
         # Activation w = exp(-q / 2), q = dx^T D dx, dx = z - c. A diagonal metric's
         # off-diagonal entries are exact zeros (nothing moves them), and adding their zero
         # products changes no sum, so that case skips them.
         for i in range(n_in):
-            dx[i] = z[i] - vecs[k, C_, i]
+            work[DX, i] = work[Z, i] - vecs[d, k, C_, i]
         q = 0.0
         if diag_only:
             for i in range(n_in):
-                q += dx[i] * (mats[k, D_, i, i] * dx[i])
+                q += work[DX, i] * (mats[d, k, D_, i, i] * work[DX, i])
         else:
             for i in range(n_in):
                 row = 0.0
                 for j in range(n_in):
-                    row += mats[k, D_, i, j] * dx[j]
-                q += dx[i] * row
+                    row += mats[d, k, D_, i, j] * work[DX, j]
+                q += work[DX, i] * row
         if q > q_limit:
             continue
         w = np.exp(-0.5 * q)
@@ -115,104 +131,117 @@ def _update_output(
             w_max, i_max = w, k
         elif w > w_sec:
             w_sec, i_sec = w, k
-        if not w > UPDATE_CUTOFF:
-            continue
+        if w > UPDATE_CUTOFF:
+            active[n_active] = k
+            weights[n_active] = w
+            n_active += 1
+    # The updates, a second pass over the active fields: each changes its own field only,
+    # and kept apart from the loop over every field they leave that loop tight.
+    for t in range(n_active):
+        k = active[t]
+        w = weights[t]
+        for i in range(n_in):
+            work[DX, i] = work[Z, i] - vecs[d, k, C_, i]
 
         # Means.
-        weight_sum = vecs[k, SUM_W, 0] * vecs[k, LAMBDA, 0]
+        weight_sum = vecs[d, k, SUM_W, 0] * vecs[d, k, LAMBDA, 0]
         inverse = 1.0 / (weight_sum + w)
         for i in range(n_in):
-            mean = (weight_sum * vecs[k, MEAN_X, i] + w * z[i]) * inverse
-            vecs[k, MEAN_X, i] = mean
-            xmz[i] = z[i] - mean
-        scal[k, BETA0] = (weight_sum * scal[k, BETA0] + w * y) * inverse
-        ymz = y - scal[k, BETA0]
+            mean = (weight_sum * vecs[d, k, MEAN_X, i] + w * work[Z, i]) * inverse
+            vecs[d, k, MEAN_X, i] = mean
+            work[XMZ, i] = work[Z, i] - mean
+        scal[d, k, BETA0] = (weight_sum * scal[d, k, BETA0] + w * y) * inverse
+        ymz = y - scal[d, k, BETA0]
 
         # Incremental PLS: the projections with the old U and P, the leave-one-out errors,
         # the statistics and the new U, P and beta.
-        n_reg = int(scal[k, NREG])
+        n_reg = int(scal[d, k, NREG])
         for i in range(n_in):
-            residual[i] = xmz[i]
+            work[RESIDUAL, i] = work[XMZ, i]
         for j in range(n_reg):
             for i in range(n_in):
-                xres[j, i] = residual[i]
+                work[XRES + j, i] = work[RESIDUAL, i]
             value = 0.0
             for i in range(n_in):
-                value += mats[k, U_, j, i] * residual[i]
-            s[j] = value
+                value += mats[d, k, U_, j, i] * work[RESIDUAL, i]
+            work[S, j] = value
             for i in range(n_in):
-                residual[i] -= mats[k, P_, j, i] * value
+                work[RESIDUAL, i] -= mats[d, k, P_, j, i] * value
         fitted = 0.0
         for j in range(n_reg):
-            fitted += vecs[k, BETA, j] * s[j]
-            vecs[k, SUM_W, j] = vecs[k, SUM_W, j] * vecs[k, LAMBDA, j] + w
-            e_cv[j] = ymz - fitted
+            fitted += vecs[d, k, BETA, j] * work[S, j]
+            vecs[d, k, SUM_W, j] = vecs[d, k, SUM_W, j] * vecs[d, k, LAMBDA, j] + w
+            work[ECV, j] = ymz - fitted
         for j in range(n_reg):
-            lam = vecs[k, LAMBDA, j]
-            target = ymz if j == 0 else e_cv[j - 1]
+            lam = vecs[d, k, LAMBDA, j]
+            target = ymz if j == 0 else work[ECV, j - 1]
             slow = 0.9 + 0.1 * lam
             norm = 0.0
             for i in range(n_in):
-                value = mats[k, SXY, j, i] * slow + w * target * xres[j, i]
-                mats[k, SXY, j, i] = value
+                value = mats[d, k, SXY, j, i] * slow + w * target * work[XRES + j, i]
+                mats[d, k, SXY, j, i] = value
                 norm += value * value
             if norm > 1e-24:
                 scale = 1.0 / np.sqrt(norm)
                 for i in range(n_in):
-                    mats[k, U_, j, i] = mats[k, SXY, j, i] * scale
-            vecs[k, SSS2, j] = lam * vecs[k, SSS2, j] + w * s[j] * s[j]
-            vecs[k, SSY, j] = lam * vecs[k, SSY, j] + w * target * s[j]
-            inverse = 1.0 / vecs[k, SSS2, j]
+                    mats[d, k, U_, j, i] = mats[d, k, SXY, j, i] * scale
+            vecs[d, k, SSS2, j] = lam * vecs[d, k, SSS2, j] + w * work[S, j] * work[S, j]
+            vecs[d, k, SSY, j] = lam * vecs[d, k, SSY, j] + w * target * work[S, j]
+            inverse = 1.0 / vecs[d, k, SSS2, j]
             for i in range(n_in):
-                mats[k, SSX, j, i] = lam * mats[k, SSX, j, i] + w * s[j] * xres[j, i]
-                mats[k, P_, j, i] = mats[k, SSX, j, i] * inverse
-            vecs[k, BETA, j] = vecs[k, SSY, j] * inverse
+                mats[d, k, SSX, j, i] = (
+                    lam * mats[d, k, SSX, j, i] + w * work[S, j] * work[XRES + j, i]
+                )
+                mats[d, k, P_, j, i] = mats[d, k, SSX, j, i] * inverse
+            vecs[d, k, BETA, j] = vecs[d, k, SSY, j] * inverse
         # The projections with the new U and P (kept in S_ for the metric update).
         for i in range(n_in):
-            residual[i] = xmz[i]
+            work[RESIDUAL, i] = work[XMZ, i]
         for j in range(n_reg):
             value = 0.0
             for i in range(n_in):
-                value += mats[k, U_, j, i] * residual[i]
-            vecs[k, S_, j] = value
+                value += mats[d, k, U_, j, i] * work[RESIDUAL, i]
+            vecs[d, k, S_, j] = value
             for i in range(n_in):
-                residual[i] -= mats[k, P_, j, i] * value
-        used = n_reg if vecs[k, N_DATA, n_reg - 1] > 2.0 * n_in else n_reg - 1
+                work[RESIDUAL, i] -= mats[d, k, P_, j, i] * value
+        used = n_reg if vecs[d, k, N_DATA, n_reg - 1] > 2.0 * n_in else n_reg - 1
         prediction = 0.0
         for j in range(used):
-            prediction += vecs[k, BETA, j] * vecs[k, S_, j]
-        e_cv_used = e_cv[used - 1] if used > 0 else ymz
+            prediction += vecs[d, k, BETA, j] * vecs[d, k, S_, j]
+        e_cv_used = work[ECV, used - 1] if used > 0 else ymz
         e = ymz - prediction
-        if vecs[k, N_DATA, 0] * (1.0 - vecs[k, LAMBDA, 0]) > 0.1:
-            scal[k, SUM_E2] = scal[k, SUM_E2] * vecs[k, LAMBDA, n_reg - 1] + w * e * e
+        if vecs[d, k, N_DATA, 0] * (1.0 - vecs[d, k, LAMBDA, 0]) > 0.1:
+            scal[d, k, SUM_E2] = scal[d, k, SUM_E2] * vecs[d, k, LAMBDA, n_reg - 1] + w * e * e
             for j in range(n_reg):
-                vecs[k, SUM_ECV2, j] = vecs[k, SUM_ECV2, j] * vecs[k, LAMBDA, j] + w * e_cv[j] ** 2
-        if vecs[k, N_DATA, 0] > 2.0 * n_in:
-            scal[k, TRUST] = 1.0
+                vecs[d, k, SUM_ECV2, j] = (
+                    vecs[d, k, SUM_ECV2, j] * vecs[d, k, LAMBDA, j] + w * work[ECV, j] ** 2
+                )
+        if vecs[d, k, N_DATA, 0] > 2.0 * n_in:
+            scal[d, k, TRUST] = 1.0
 
         # Distance metric: one gradient step on M against the penalised leave-one-out
         # cost, and the memory terms H and r. Projection j's derivative counts when
         # n_data_j (1 - lambda_0) > 0.1 (nothing here changes n_data or lambda, so the
         # test is repeated where it is needed).
-        lam0 = vecs[k, LAMBDA, 0]
-        if update_d and vecs[k, N_DATA, 0] * (1.0 - lam0) > 0.1:
+        lam0 = vecs[d, k, LAMBDA, 0]
+        if update_d and vecs[d, k, N_DATA, 0] * (1.0 - lam0) > 0.1:
             e_cv_k = e_cv_used
             h = 0.0
             for j in range(n_reg):
-                if vecs[k, N_DATA, j] * (1.0 - lam0) > 0.1:
-                    h += vecs[k, S_, j] ** 2 / vecs[k, SSS2, j]
+                if vecs[d, k, N_DATA, j] * (1.0 - lam0) > 0.1:
+                    h += vecs[d, k, S_, j] ** 2 / vecs[d, k, SSS2, j]
             h *= w
-            big_w = vecs[k, SUM_W, 0]
-            if n_reg == 1 or vecs[k, N_DATA, n_reg - 1] > 2.0 * n_in:
-                big_e = vecs[k, SUM_ECV2, n_reg - 1]
+            big_w = vecs[d, k, SUM_W, 0]
+            if n_reg == 1 or vecs[d, k, N_DATA, n_reg - 1] > 2.0 * n_in:
+                big_e = vecs[d, k, SUM_ECV2, n_reg - 1]
             else:
-                big_e = vecs[k, SUM_ECV2, n_reg - 2]
-            transient = min(1.0, (scal[k, SUM_E2] / (big_e + 1e-10)) ** 4)
+                big_e = vecs[d, k, SUM_ECV2, n_reg - 2]
+            transient = min(1.0, (scal[d, k, SUM_E2] / (big_e + 1e-10)) ** 4)
             d_j1_dw = -big_e / big_w + e_cv_k * e_cv_k
             for j in range(n_reg):
-                if vecs[k, N_DATA, j] * (1.0 - lam0) > 0.1:
-                    ps = vecs[k, S_, j] / vecs[k, SSS2, j]
-                    d_j1_dw -= 2.0 * ps * e * vecs[k, H_, j] + 2.0 * ps * ps * vecs[k, R_, j]
+                if vecs[d, k, N_DATA, j] * (1.0 - lam0) > 0.1:
+                    ps = vecs[d, k, S_, j] / vecs[d, k, SSS2, j]
+                    d_j1_dw -= 2.0 * ps * e * vecs[d, k, H_, j] + 2.0 * ps * ps * vecs[d, k, R_, j]
             d_j1_dw /= big_w
             w_over_big_w = w / big_w
             dwdq = -0.5 * w
@@ -221,129 +250,132 @@ def _update_output(
                 # Element a's gradient reads M_aa and D_aa only, so each element steps as
                 # soon as its gradient is known; D stays diagonal, D_aa = M_aa^2.
                 for a in range(n_in):
-                    largest = max(largest, abs(mats[k, M_, a, a]))
+                    largest = max(largest, abs(mats[d, k, M_, a, a]))
                 for a in range(n_in):
-                    dq = 2.0 * mats[k, M_, a, a] * dx[a] * dx[a]
-                    dj2 = 4.0 * penalty * mats[k, D_, a, a] * mats[k, M_, a, a]
+                    dq = 2.0 * mats[d, k, M_, a, a] * work[DX, a] * work[DX, a]
+                    dj2 = 4.0 * penalty * mats[d, k, D_, a, a] * mats[d, k, M_, a, a]
                     grad = w_over_big_w * dj2 + dq * dwdq * d_j1_dw
-                    step = mats[k, ALPHA, a, a] * transient * grad
+                    step = mats[d, k, ALPHA, a, a] * transient * grad
                     if step > 0.1 * largest:
-                        mats[k, ALPHA, a, a] *= 0.5
+                        mats[d, k, ALPHA, a, a] *= 0.5
                     else:
-                        mats[k, M_, a, a] -= step
-                    mats[k, D_, a, a] = mats[k, M_, a, a] * mats[k, M_, a, a]
+                        mats[d, k, M_, a, a] -= step
+                    mats[d, k, D_, a, a] = mats[d, k, M_, a, a] * mats[d, k, M_, a, a]
             else:
-                # dq/dM_ab = 2 dx_b sum_{i>=a} M_ai dx_i; dJ2/dM_ab = 4 penalty sum_i D_ib
-                # M_ai (the gradient in xres, free now).
+                # dq/dM_ab = 2 dx_b sum_{i>=a} M_ai dx_i (the sum is row a's, whatever b);
+                # dJ2/dM_ab = 4 penalty sum_i D_ib M_ai. The gradient goes to the XRES rows,
+                # free now.
                 for a in range(n_in):
+                    row_dq = 0.0
+                    for i in range(a, n_in):
+                        row_dq += mats[d, k, M_, a, i] * work[DX, i]
                     for b in range(a, n_in):
-                        largest = max(largest, abs(mats[k, M_, a, b]))
-                        dq = 0.0
+                        largest = max(largest, abs(mats[d, k, M_, a, b]))
                         dj2 = 0.0
                         for i in range(a, n_in):
-                            dq += mats[k, M_, a, i] * dx[i]
-                            dj2 += mats[k, D_, i, b] * mats[k, M_, a, i]
-                        dq *= 2.0 * dx[b]
+                            dj2 += mats[d, k, D_, i, b] * mats[d, k, M_, a, i]
+                        dq = row_dq * (2.0 * work[DX, b])
                         dj2 *= 4.0 * penalty
-                        xres[a, b] = w_over_big_w * dj2 + dq * dwdq * d_j1_dw
+                        work[XRES + a, b] = w_over_big_w * dj2 + dq * dwdq * d_j1_dw
                 for a in range(n_in):
                     for b in range(a, n_in):
-                        step = mats[k, ALPHA, a, b] * transient * xres[a, b]
+                        step = mats[d, k, ALPHA, a, b] * transient * work[XRES + a, b]
                         if step > 0.1 * largest:
-                            mats[k, ALPHA, a, b] *= 0.5
+                            mats[d, k, ALPHA, a, b] *= 0.5
                         else:
-                            mats[k, M_, a, b] -= step
+                            mats[d, k, M_, a, b] -= step
                 for a in range(n_in):
                     for b in range(a, n_in):
                         value = 0.0
                         for i in range(a + 1):
-                            value += mats[k, M_, i, a] * mats[k, M_, i, b]
-                        mats[k, D_, a, b] = value
-                        mats[k, D_, b, a] = value
+                            value += mats[d, k, M_, i, a] * mats[d, k, M_, i, b]
+                        mats[d, k, D_, a, b] = value
+                        mats[d, k, D_, b, a] = value
             for j in range(n_reg):
-                if vecs[k, N_DATA, j] * (1.0 - lam0) > 0.1:
-                    lam = vecs[k, LAMBDA, j]
-                    s_j = vecs[k, S_, j]
-                    vecs[k, H_, j] = (
-                        lam * vecs[k, H_, j] + (w / (1.0 - h)) * s_j * e_cv_k * transient
+                if vecs[d, k, N_DATA, j] * (1.0 - lam0) > 0.1:
+                    lam = vecs[d, k, LAMBDA, j]
+                    s_j = vecs[d, k, S_, j]
+                    vecs[d, k, H_, j] = (
+                        lam * vecs[d, k, H_, j] + (w / (1.0 - h)) * s_j * e_cv_k * transient
                     )
-                    vecs[k, R_, j] = (
-                        lam * vecs[k, R_, j]
+                    vecs[d, k, R_, j] = (
+                        lam * vecs[d, k, R_, j]
                         + (w * w * e_cv_k * e_cv_k / (1.0 - h)) * s_j * s_j * transient
                     )
 
         # Another projection when the last one still cut the cross-validated error enough.
         if n_reg < n_in:
-            last = vecs[k, SUM_ECV2, n_reg - 1] / vecs[k, SUM_W, n_reg - 1] + 1e-10
-            before = vecs[k, SUM_ECV2, n_reg - 2] / vecs[k, SUM_W, n_reg - 2] + 1e-10
+            last = vecs[d, k, SUM_ECV2, n_reg - 1] / vecs[d, k, SUM_W, n_reg - 1] + 1e-10
+            before = vecs[d, k, SUM_ECV2, n_reg - 2] / vecs[d, k, SUM_W, n_reg - 2] + 1e-10
             if (
-                last < params[ADD_THRESHOLD] * before
-                and vecs[k, N_DATA, n_reg - 1] > 0.99 * vecs[k, N_DATA, 0]
-                and vecs[k, N_DATA, n_reg - 1] * (1.0 - vecs[k, LAMBDA, n_reg - 1]) > 0.5
+                last < constants[ADD_THRESHOLD] * before
+                and vecs[d, k, N_DATA, n_reg - 1] > 0.99 * vecs[d, k, N_DATA, 0]
+                and vecs[d, k, N_DATA, n_reg - 1] * (1.0 - vecs[d, k, LAMBDA, n_reg - 1]) > 0.5
             ):
                 j = n_reg
                 for i in range(n_in):
-                    mats[k, SXY, j, i] = 0.0
-                    mats[k, SSX, j, i] = 0.0
-                    mats[k, U_, j, i] = 0.0
-                    mats[k, P_, j, i] = 0.0
-                mats[k, U_, j, j] = 1.0
-                mats[k, P_, j, j] = 1.0
+                    mats[d, k, SXY, j, i] = 0.0
+                    mats[d, k, SSX, j, i] = 0.0
+                    mats[d, k, U_, j, i] = 0.0
+                    mats[d, k, P_, j, i] = 0.0
+                mats[d, k, U_, j, j] = 1.0
+                mats[d, k, P_, j, j] = 1.0
                 for row in (BETA, SSY, H_, R_, SUM_ECV2, N_DATA, S_):
-                    vecs[k, row, j] = 0.0
-                vecs[k, SSS2, j] = params[INIT_S2]
-                vecs[k, SUM_W, j] = 1e-10
-                vecs[k, LAMBDA, j] = params[INIT_LAMBDA]
+                    vecs[d, k, row, j] = 0.0
+                vecs[d, k, SSS2, j] = constants[INIT_S2]
+                vecs[d, k, SUM_W, j] = 1e-10
+                vecs[d, k, LAMBDA, j] = constants[INIT_LAMBDA]
                 n_reg += 1
-                scal[k, NREG] = n_reg
+                scal[d, k, NREG] = n_reg
 
         # Forgetting.
         for j in range(n_reg):
-            lam = vecs[k, LAMBDA, j]
-            vecs[k, N_DATA, j] = vecs[k, N_DATA, j] * lam + 1.0
-            vecs[k, LAMBDA, j] = params[TAU_LAMBDA] * lam + params[FINAL_LAMBDA] * (
-                1.0 - params[TAU_LAMBDA]
+            lam = vecs[d, k, LAMBDA, j]
+            vecs[d, k, N_DATA, j] = vecs[d, k, N_DATA, j] * lam + 1.0
+            vecs[d, k, LAMBDA, j] = constants[TAU_LAMBDA] * lam + constants[FINAL_LAMBDA] * (
+                1.0 - constants[TAU_LAMBDA]
             )
     return w_max, i_max, w_sec, i_sec
 
 
 @njit(cache=True)
-def add_field(mats, vecs, scal, k, z, y, template, init_m, init_alpha, params):
-    """Row k becomes a new field centred on z: from ``init_m`` (the factor of init_D) and
-    ``init_alpha``, or with the metric, learning rates, beta0 and projection count of field
-    ``template`` (>= 0). One output's arrays."""
-    n = z.size
-    mats[k, :, :, :] = 0.0
-    vecs[k, :, :] = 0.0
-    scal[k, :] = 0.0
+def add_field(d, k, y, template, mats, vecs, scal, constants, work):
+    """Row k of output d becomes a new field centred on the normalised input (``work[Z]``):
+    from init_D's factor and init_alpha, or with the metric, learning rates, beta0 and
+    projection count of field ``template`` (>= 0)."""
+    n = work.shape[1]
+    mats[d, k, :, :, :] = 0.0
+    vecs[d, k, :, :] = 0.0
+    scal[d, k, :] = 0.0
     if template >= 0:
         for plane in (M_, D_, ALPHA):
             for a in range(n):
                 for b in range(n):
-                    mats[k, plane, a, b] = mats[template, plane, a, b]
-        scal[k, BETA0] = scal[template, BETA0]
-        n_reg = int(scal[template, NREG])
+                    mats[d, k, plane, a, b] = mats[d, template, plane, a, b]
+        scal[d, k, BETA0] = scal[d, template, BETA0]
+        n_reg = int(scal[d, template, NREG])
     else:
+        init_m = LOW + 2 * n
         for a in range(n):
             for b in range(n):
-                mats[k, M_, a, b] = init_m[a, b]
+                mats[d, k, M_, a, b] = constants[init_m + a * n + b]
                 value = 0.0
                 for i in range(n):
-                    value += init_m[i, a] * init_m[i, b]
-                mats[k, D_, a, b] = value
-                mats[k, ALPHA, a, b] = init_alpha
-        scal[k, BETA0] = y
+                    value += constants[init_m + i * n + a] * constants[init_m + i * n + b]
+                mats[d, k, D_, a, b] = value
+                mats[d, k, ALPHA, a, b] = constants[INIT_ALPHA]
+        scal[d, k, BETA0] = y
         n_reg = 2 if n > 1 else 1
-    scal[k, NREG] = n_reg
+    scal[d, k, NREG] = n_reg
     for i in range(n):
-        vecs[k, C_, i] = z[i]
+        vecs[d, k, C_, i] = work[Z, i]
     for j in range(n_reg):
-        mats[k, U_, j, j] = 1.0
-        mats[k, P_, j, j] = 1.0
-        vecs[k, SSS2, j] = params[INIT_S2]
-        vecs[k, SUM_W, j] = 1e-10
-        vecs[k, N_DATA, j] = 1e-10
-        vecs[k, LAMBDA, j] = params[INIT_LAMBDA]
+        mats[d, k, U_, j, j] = 1.0
+        mats[d, k, P_, j, j] = 1.0
+        vecs[d, k, SSS2, j] = constants[INIT_S2]
+        vecs[d, k, SUM_W, j] = 1e-10
+        vecs[d, k, N_DATA, j] = 1e-10
+        vecs[d, k, LAMBDA, j] = constants[INIT_LAMBDA]
 
 
 @njit(cache=True)
@@ -358,9 +390,7 @@ def _remove_field(mats, vecs, scal, k, last):
 
 
 @njit(cache=True)
-def update(
-    x, y, low, high, mats, vecs, scal, counts, pending, params, init_m, init_alpha, w_gen, w_prune
-):
+def update(x, y, mats, vecs, scal, counts, pending, constants):
     """Learn the sample (x, y) (x in the input box's units): update every active field of
     every output, then add or prune that output's fields.
 
@@ -370,38 +400,24 @@ def update(
     the new one copies (-1: from init_D), for the others ``NO_FIELD``.
     """
     n_in = x.size
-    z = np.empty(n_in)
-    if not normalise(x, low, high, z):
+    work = np.empty((XRES + n_in, n_in))
+    if not normalise(x, constants, work[Z]):
         return -1
     for d in range(y.size):
         if not math.isfinite(y[d]):
             return -1
-    dx, xmz, s = np.empty(n_in), np.empty(n_in), np.empty(n_in)
-    e_cv, residual = np.empty(n_in), np.empty(n_in)
-    xres = np.empty((n_in, n_in))
+    w_gen, w_prune = constants[W_GEN], constants[W_PRUNE]
     floor = min(UPDATE_CUTOFF, 0.1 * w_gen, w_prune)
     # exp(-q / 2) < floor / 1.6 beyond it: a margin far above exp's rounding.
     q_limit = min(-2.0 * math.log(floor) + 1.0, Q_UNDERFLOW)
     capacity = mats.shape[1]
+    active, weights = np.empty(capacity, dtype=np.int64), np.empty(capacity)
     status = 0
     for d in range(y.size):
         pending[d] = NO_FIELD
         n_rfs = counts[d]
         w_max, i_max, w_sec, i_sec = _update_output(
-            z,
-            y[d],
-            mats[d],
-            vecs[d],
-            scal[d],
-            n_rfs,
-            params,
-            q_limit,
-            dx,
-            xmz,
-            s,
-            e_cv,
-            residual,
-            xres,
+            d, y[d], mats, vecs, scal, n_rfs, constants, q_limit, work, active, weights
         )
         if w_max <= w_gen:
             template = -1
@@ -411,9 +427,7 @@ def update(
                 pending[d] = template
                 status += PENDING
             else:
-                add_field(
-                    mats[d], vecs[d], scal[d], n_rfs, z, y[d], template, init_m, init_alpha, params
-                )
+                add_field(d, n_rfs, y[d], template, mats, vecs, scal, constants, work)
                 counts[d] = n_rfs + 1
         elif w_sec > w_prune:
             trace_max = 0.0
@@ -430,16 +444,15 @@ def update(
 
 
 @njit(cache=True)
-def predict(x, low, high, mats, vecs, scal, counts, params, out):
+def predict(x, mats, vecs, scal, counts, constants, out):
     """``out[d]``: output d's activation-weighted mean of the trustworthy fields' local linear
     predictions at x (0 when no trustworthy field is active). False, with ``out``
     unfinished, when x holds a NaN or an infinity."""
     n_in = x.size
-    z = np.empty(n_in)
-    if not normalise(x, low, high, z):
+    z, dx = np.empty(n_in), np.empty(n_in)
+    if not normalise(x, constants, z):
         return False
-    dx = np.empty(n_in)
-    diag_only = params[DIAG_ONLY] != 0.0
+    diag_only = constants[DIAG_ONLY] != 0.0
     for d in range(out.size):
         total, weights = 0.0, 0.0
         for k in range(counts[d]):
