@@ -646,3 +646,149 @@ def test_the_cores_agree_on_noise_free_linear_data():
             model.learn_one(x, [0.3 + np.array([1.5, -0.7, 2.0]) @ x])
     for a, b in zip(state(models[0]), state(models[1]), strict=True):
         assert close(a, b)
+
+
+def reach_like_stream(count: int, seed: int = 11) -> tuple[np.ndarray, np.ndarray]:
+    """5 inputs uniform in a box of mixed units, 3 outputs."""
+    rng = np.random.default_rng(seed)
+    z = rng.uniform(-1, 1, (count, 5))
+    low, high = np.array([-1.5, 0.0, 0.0, 0.0, 50.0]), np.array([1.5, 2.5, 128.0, 128.0, 3000.0])
+    x = low + (z + 1) / 2 * (high - low)
+    y = np.stack([np.sin(2 * z[:, 0] + z[:, 2]), np.cos(2 * z[:, 1]) * z[:, 3], z[:, 4]], 1)
+    return x, y
+
+
+BOX = (np.array([-1.5, 0.0, 0.0, 0.0, 50.0]), np.array([1.5, 2.5, 128.0, 128.0, 3000.0]))
+
+
+def test_the_compiled_core_learns_the_same_from_any_form_of_a_sample():
+    """Lists, integer and float32 arrays, strided views and read-only arrays go through the
+    same validation as before (they are copied to float64); contiguous float64 vectors go to
+    the core as they are. Every form learns and predicts the same."""
+    x, y = reach_like_stream(120)
+    x = np.round(x)  # exact in every dtype below
+    y32 = y.astype(np.float32)
+    y = y32.astype(np.float64)
+    wide = np.zeros((120, 10))
+    wide[:, ::2] = x
+    frozen = x.copy()
+    frozen.flags.writeable = False
+    forms = {
+        "float64 rows": (lambda i: x[i], lambda i: y[i]),
+        "lists": (lambda i: x[i].tolist(), lambda i: y[i].tolist()),
+        "int64": (lambda i: x[i].astype(np.int64), lambda i: y[i]),
+        "float32 y": (lambda i: x[i], lambda i: y32[i]),
+        "strided": (lambda i: wide[i, ::2], lambda i: y[i]),
+        "read-only": (lambda i: frozen[i], lambda i: y[i]),
+    }
+    models = {}
+    for name, (x_of, y_of) in forms.items():
+        model = LWPR(low=BOX[0], high=BOX[1], n_outputs=3, init_D=5.0, w_gen=0.1)
+        for i in range(120):
+            model.learn_one(x_of(i), y_of(i))
+        models[name] = model
+    reference = models["float64 rows"]
+    for name, model in models.items():
+        assert model._n_rfs == reference._n_rfs, name
+        for a, b in zip(state(model), state(reference), strict=True):
+            np.testing.assert_array_equal(a, b, err_msg=name)
+        x_of = forms[name][0]
+        np.testing.assert_array_equal(model.predict_one(x_of(7)), reference.predict_one(x[7]))
+
+
+@pytest.mark.parametrize("core", ["compiled", "numpy"])
+@pytest.mark.parametrize(
+    ("x", "y", "message"),
+    [
+        ([0.1, np.nan, 3.0, 4.0, 100.0], [0.0, 0.0, 0.0], r"^x contains NaN"),
+        ([0.1, 1.0, np.inf, 4.0, 100.0], [0.0, 0.0, 0.0], r"^x contains inf"),
+        ([0.1, 1.0, 3.0, 4.0, 100.0], [0.0, np.nan, 0.0], r"^y contains NaN"),
+        ([0.1, 1.0, 3.0, 4.0, 100.0], [0.0, 0.0, -np.inf], r"^y contains inf"),
+        ([0.1, np.nan, 3.0, 4.0, 100.0], [0.0, np.nan], r"^x contains NaN"),
+        ([0.1, 1.0, 3.0, 4.0], [0.0, 0.0, 0.0], r"^x must have shape \(5,\)"),
+    ],
+)
+def test_a_bad_sample_is_refused_and_changes_nothing(core, x, y, message):
+    """Both cores name the first bad argument (x before y) and leave the model as it was."""
+    xs, ys = reach_like_stream(60)
+    model = LWPR(low=BOX[0], high=BOX[1], n_outputs=3, init_D=5.0, w_gen=0.1, core=core)
+    for xi, yi in zip(xs, ys, strict=True):
+        model.learn_one(xi, yi)
+    before = pickle.loads(pickle.dumps(model))
+    with pytest.raises(ValueError, match=message):
+        model.learn_one(np.array(x), np.array(y))
+    with pytest.raises(ValueError, match=message):
+        model.learn_one(x, y)  # lists take the validating path on the compiled core too
+    assert model.n_learned == before.n_learned and model._n_rfs == before._n_rfs
+    for a, b in zip(state(model), state(before), strict=True):
+        np.testing.assert_array_equal(a, b)
+    if message.startswith("^x contains"):
+        with pytest.raises(ValueError, match=message):
+            model.predict_one(np.array(x))
+
+
+def test_a_diagonal_metric_stays_exactly_diagonal():
+    """The compiled core skips a diagonal metric's off-diagonal entries (in the activation
+    and the metric update) because they are exact zeros; learning keeps them so."""
+    x, y = reach_like_stream(400)
+    for core in ("compiled", "numpy"):
+        model = LWPR(low=BOX[0], high=BOX[1], n_outputs=3, init_D=5.0, w_gen=0.1, core=core)
+        for xi, yi in zip(x, y, strict=True):
+            model.learn_one(xi, yi)
+        off_diagonal = ~np.eye(5, dtype=bool)
+        for d in range(3):
+            mats = model._mats[d][: model._n_rfs[d]]
+            assert not np.allclose(mats[:, D_][:, ~off_diagonal], 5.0)  # the metrics moved
+            assert np.all(mats[:, M_][:, off_diagonal] == 0.0)
+            assert np.all(mats[:, D_][:, off_diagonal] == 0.0)
+
+
+def test_the_cores_agree_when_every_output_outgrows_its_rows_at_once():
+    """Without metric updates every output adds its fields at the same samples, so all of
+    them run out of rows in one update (at 8, 16 and 32 fields): the compiled core leaves
+    those new fields to the caller, which grows the arrays; both cores give one state and
+    one memory figure."""
+    x, y = reach_like_stream(400)
+    models = [
+        LWPR(low=BOX[0], high=BOX[1], n_outputs=3, init_D=5.0, w_gen=0.1, update_D=False, core=core)
+        for core in ("compiled", "numpy")
+    ]
+    for xi, yi in zip(x, y, strict=True):
+        for model in models:
+            model.learn_one(xi, yi)
+    compiled, reference = models
+    assert compiled._n_rfs == reference._n_rfs and len(set(compiled._n_rfs)) == 1
+    assert compiled._n_rfs[0] > 32 and compiled._mat_state.shape[1] == 64  # grown 3 times
+    for a, b in zip(state(compiled), state(reference), strict=True):
+        assert close(a, b)
+    assert compiled.stats() == pytest.approx(reference.stats(), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("w_gen", "w_prune", "init_d"),
+    [
+        (0.005, 1.0, 5.0), (1e-4, 1.0, 5.0), (0.5, 1.0, 5.0), (0.2, 1e-6, 50.0),
+        (0.2, 0.0005, 5.0), (0.2, 0.02, 5.0), (0.01, 0.3, 5.0),
+    ],
+)  # fmt: skip
+def test_the_cores_agree_whatever_threshold_decides_which_fields_count(w_gen, w_prune, init_d):
+    """The compiled core passes over fields whose activation is below the smallest of the
+    update cutoff (0.001), w_gen / 10 and w_prune; with each of them the smallest, and with
+    pruning below the cutoff, the cores keep one state."""
+    x, y = reach_like_stream(300, seed=12)
+    models = [
+        LWPR(low=BOX[0], high=BOX[1], n_outputs=3, init_D=init_d, w_gen=w_gen, w_prune=w_prune,
+             init_lambda=0.99, tau_lambda=0.99, core=core)
+        for core in ("compiled", "numpy")
+    ]  # fmt: skip
+    for xi, yi in zip(x, y, strict=True):
+        for model in models:
+            model.learn_one(xi, yi)
+    compiled, reference = models
+    assert compiled._n_rfs == reference._n_rfs and compiled.n_pruned == reference.n_pruned
+    if w_prune <= 0.02:
+        assert compiled.n_pruned > 0
+    for a, b in zip(state(compiled), state(reference), strict=True):
+        assert close(a, b)
+    for probe in x[:20]:
+        assert close(compiled.predict_one(probe), reference.predict_one(probe))
