@@ -8,6 +8,7 @@ weighted least-squares fit of the online-centred data.
 
 from __future__ import annotations
 
+import os
 import pickle
 from pathlib import Path
 
@@ -792,3 +793,40 @@ def test_the_cores_agree_whatever_threshold_decides_which_fields_count(w_gen, w_
         assert close(a, b)
     for probe in x[:20]:
         assert close(compiled.predict_one(probe), reference.predict_one(probe))
+
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+
+
+def test_the_speed_benchmark_runs_and_keeps_its_page_without_the_c_library(tmp_path, monkeypatch):
+    """benchmarks/bench_lwpr_speed.py, tiny: a row per setting with our rates; without the
+    authors' library the page (which holds the last comparison with it) is not written."""
+    monkeypatch.delenv("LWPR_C_LIBRARY", raising=False)
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    import bench_lwpr_speed
+
+    page = tmp_path / "lwpr-speed.md"
+    arguments = ["--warm-up", "30", "--samples", "20", "--repeats", "1", "--markdown", str(page)]
+    rows = bench_lwpr_speed.main(arguments)
+    assert [row["name"] for row in rows] == [name for name, _ in bench_lwpr_speed.SETTINGS]
+    for row in rows:
+        assert row["ours"]["learn"][0] > 0 and row["ours"]["predict"][0] > 0
+        assert 0 < row["fields"] <= row["end_fields"]
+    assert not page.exists()
+
+
+@pytest.mark.skipif(
+    not os.environ.get("LWPR_C_LIBRARY"), reason="the authors' C library is not at hand"
+)
+def test_the_speed_benchmark_agrees_with_the_c_library(tmp_path, monkeypatch):
+    """With the library (LWPR_C_LIBRARY names a build of it) both learners grow the same
+    fields and predict the same to rounding, and the page is written."""
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    import bench_lwpr_speed
+
+    page = tmp_path / "lwpr-speed.md"
+    arguments = ["--warm-up", "200", "--samples", "50", "--repeats", "1", "--markdown", str(page)]
+    for row in bench_lwpr_speed.main(arguments):
+        assert row["difference"] < 1e-12, row["name"]
+        assert row["end_fields"] == row["end_fields_theirs"]
+    assert page.read_text().startswith("# LWPR against the authors' C library")
