@@ -63,6 +63,8 @@ SETTINGS = (
     ("init_D 50, w_gen 0.2 (narrow fields)", {"init_D": 50.0, "w_gen": 0.2}),
 )
 PROBES = 200
+#: The budget holds at the first settings' field counts (~130 and ~300).
+BUDGET_SETTINGS = 2
 LIBRARY_ENV = "LWPR_C_LIBRARY"
 
 
@@ -286,6 +288,20 @@ def table(rows: list[dict], with_library: bool) -> tuple[list[str], list[list[st
     return header, cells
 
 
+def budget_line(rows: list[dict]) -> str:
+    """The budget: learn_one at least as fast as the library's lwpr_update at ~130 and ~300
+    fields (the first two settings), ratio of the medians and lowest repeat."""
+    parts = []
+    for row in rows[:BUDGET_SETTINGS]:
+        ratios = [a / b for a, b in zip(row["ours"]["learn"], row["theirs"]["learn"], strict=True)]
+        parts.append(
+            f"{row['end_fields']} fields: {statistics.median(ratios):.2f}x "
+            f"({'met' if statistics.median(ratios) >= 1.0 else 'NOT met'}; lowest repeat "
+            f"{min(ratios):.2f}x)"
+        )
+    return "Budget: learn_one >= the library's lwpr_update in the same run; " + ", ".join(parts)
+
+
 def library_note(library: Library, build: Path | None, call_cost: float) -> str:
     digest = hashlib.sha256(library.path.resolve().read_bytes()).hexdigest()[:16]
     how = build.read_text(encoding="utf-8").strip() if build else "(how it was built: not given)"
@@ -329,6 +345,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     call_cost = library.call_cost() if library is not None else 0.0
     if library is not None:
         print(f"one ctypes call: {call_cost * 1e6:.2f} us")
+        print(budget_line(rows))
     if args.markdown:
         if library is None:
             print(f"{args.markdown} not written: it keeps the last measurement against the library")
@@ -347,7 +364,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
             "0.999 -> 0.99999 with tau 0.9999, add_threshold 0.5, init_S2 1e-10, w_prune 1, "
             "diagonal metric, metric updates on) but for the ones named. The last column is "
             f"the largest difference of the two learners' predictions on {PROBES} uniform "
-            "probes after the warm-up.\n\n" + library_note(library, args.c_build, call_cost)
+            "probes after the warm-up.\n\n"
+            f"**{budget_line(rows)}.**\n\n" + library_note(library, args.c_build, call_cost)
         )
         write_markdown(
             args.markdown,
