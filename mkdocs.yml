@@ -129,6 +129,7 @@ nav:
       - Chop-down on a global change: measurements/detection.md
       - The peers suite: measurements/peers.md
       - Peer learners on streams: measurements/peers-bench.md
+      - LWPR against the authors' C library: measurements/lwpr-speed.md
       - Learning-quality reference: measurements/quality.md
       - What the quality guard catches: measurements/quality-breaks.md
   - Development:

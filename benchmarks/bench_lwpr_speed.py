@@ -327,7 +327,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     )
     parser.add_argument("--warm-up", type=int, default=3_000, help="untimed samples first")
     parser.add_argument("--samples", type=int, default=3_000, help="timed samples per repeat")
-    parser.add_argument("--repeats", type=int, default=7, help="timed runs (median, range)")
+    parser.add_argument("--repeats", type=int, default=11, help="timed runs (median, range)")
     add_markdown_option(parser, "lwpr-speed")
     args = parser.parse_args(argv)
     library = Library(args.c_library) if args.c_library else None
