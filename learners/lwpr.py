@@ -62,6 +62,8 @@ forget more slowly (0.9 + 0.1 lambda). Departures: no second-order meta learning
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from learners import lwpr_core as core_
@@ -116,6 +118,26 @@ from learners.registry import (
 #: Fields allocated per output at first, doubled when full.
 INITIAL_CAPACITY = 8
 
+#: The library's example metric for inputs on [-1, 1]^2 (its cross.c): init_D, init_alpha and
+#: penalty; the defaults up to ``EXAMPLE_INPUTS`` inputs.
+EXAMPLE_INIT_D, EXAMPLE_INIT_ALPHA, EXAMPLE_PENALTY = 50.0, 50.0, 1e-6
+#: Inputs up to which the example's metric is the default: the reach task has 5, and its
+#: samples, which spread over about a third of its box per input, need fields that narrow
+#: (init_D 25 there makes the median e3 2.5 times larger; docs/learners/lwpr.md).
+EXAMPLE_INPUTS = 5
+#: Beyond ``EXAMPLE_INPUTS`` inputs the default init_D falls as n^-WIDENING: measured on
+#: inputs that fill the box (benchmarks/measure_peer_defaults.py), the smallest power that
+#: keeps 10 and 20 inputs below about 1,000 fields per output in 20,000 samples (the power
+#: 4, init_D 3.1 at 10 inputs, left 4,364); with the example's width every sample of a
+#: 10-input stream got a field of its own (20,000) and none ever predicted.
+WIDENING = 4.5
+#: The fields are checked after max(FIRST_CHECK, 50 n) samples and every doubling of that
+#: count: an output with no trustworthy field (none predicts) is reported, and one that added
+#: a field for more than half of the samples. The default metric on 5 inputs that fill the
+#: box has its first trustworthy field after 846 samples and 952 fields after 1,024 (the
+#: growth is reported); the reach task has 139 fields per output after 1,024.
+FIRST_CHECK = 1024
+
 
 def _positive(value, name: str) -> float:
     return check_number(name, value, 0.0, low_open=True)
@@ -123,6 +145,28 @@ def _positive(value, name: str) -> float:
 
 def _fraction(value, name: str) -> float:
     return check_number(name, value, 0.0, 1.0, low_open=True, high_open=True)
+
+
+def default_metric(n_inputs: int) -> tuple[float, float, float]:
+    """The defaults (init_D, init_alpha, penalty) of a model with ``n_inputs`` inputs.
+
+    Up to ``EXAMPLE_INPUTS`` inputs, the library example's 50, 50 and 1e-6. Beyond, init_D is
+    50 (5 / n)^4.5 (``WIDENING``), and init_alpha and the penalty follow it: init_alpha in
+    proportion, the penalty as 1 / init_D^2. That keeps what the metric's gradient step does
+    as in the example: the leave-one-out cost's gradient with respect to M scales as
+    1 / sqrt(D) and M itself as sqrt(D), so the step relative to M goes as alpha / D; the
+    penalty's gradient goes as penalty D^(3/2), so against the cost's as penalty D^2.
+    """
+    scale = min(1.0, (EXAMPLE_INPUTS / n_inputs) ** WIDENING)
+    return EXAMPLE_INIT_D * scale, EXAMPLE_INIT_ALPHA * scale, EXAMPLE_PENALTY / scale**2
+
+
+def _is_auto(value, name: str) -> bool:
+    """Whether ``value`` asks for the derived default ("auto"; any other text is refused)."""
+    if isinstance(value, str):
+        check_choice(name, value, ("auto",))
+        return True
+    return False
 
 
 def _diagonal(init_D, n: int) -> np.ndarray:
@@ -157,16 +201,19 @@ class LWPR:
         seed: accepted for the learner contract; LWPR has no randomness.
         init_D: initial distance metric of a new field, in normalised units: a number
             (spherical, D = init_D I) or one value per input (diagonal). Larger = narrower
-            fields. 50, as in the library's examples on [-1, 1]^2 (its generic default is 25,
+            fields. "auto" (the default): ``default_metric`` of the input count, 50 up to 5
+            inputs, as in the library's examples on [-1, 1]^2 (its generic default is 25,
             which reaches 1 mm on the reach task in 88 % of the last 100 trials instead of
-            99 %).
-        init_alpha: initial learning rate of the distance metric (every element of M).
+            99 %), then 50 (5 / n)^4.5: 2.2 at 10 inputs, 0.098 at 20.
+        init_alpha: initial learning rate of the distance metric (every element of M);
+            "auto": 50 times the default init_D / 50 (50 up to 5 inputs).
         w_gen: a new field is added where no field's activation exceeds this (0.2 as in the
             library's examples; its generic default is 0.1).
         w_prune: of two fields both active above this, the narrower is pruned (1.0, the
             library's default, never prunes with a Gaussian kernel, whose activation is <= 1).
         penalty: weight of the smoothness penalty sum D_ij^2 (divided by the input count) in
-            the distance metric's cost; larger = wider fields.
+            the distance metric's cost; larger = wider fields. "auto": 1e-6 times
+            (50 / the default init_D)^2 (1e-6 up to 5 inputs).
         init_lambda, final_lambda, tau_lambda: the forgetting factor starts at init_lambda
             and moves towards final_lambda by lambda <- tau lambda + (1 - tau) final_lambda
             on each update of a field.
@@ -187,11 +234,11 @@ class LWPR:
         high,
         n_outputs: int,
         seed: int = 0,
-        init_D: float | tuple[float, ...] = 50.0,
-        init_alpha: float = 50.0,
+        init_D: float | tuple[float, ...] | str = "auto",
+        init_alpha: float | str = "auto",
         w_gen: float = 0.2,
         w_prune: float = 1.0,
-        penalty: float = 1e-6,
+        penalty: float | str = "auto",
         init_lambda: float = 0.999,
         final_lambda: float = 0.99999,
         tau_lambda: float = 0.9999,
@@ -206,11 +253,16 @@ class LWPR:
         self.n_outputs = check_integer("n_outputs", n_outputs, 1)
         self.seed = check_integer("seed", seed, 0)
         n = self.low.size
-        diagonal = _diagonal(init_D, n)
-        self.init_D = init_D
+        auto_D, auto_alpha, auto_penalty = default_metric(n)
+        self.init_D = auto_D if _is_auto(init_D, "init_D") else init_D
+        diagonal = _diagonal(self.init_D, n)
+        if _is_auto(init_alpha, "init_alpha"):
+            init_alpha = auto_alpha
         self.init_alpha = _positive(init_alpha, "init_alpha")
         self.w_gen = _fraction(w_gen, "w_gen")
         self.w_prune = check_number("w_prune", w_prune, 0.0, 1.0, low_open=True)
+        if _is_auto(penalty, "penalty"):
+            penalty = auto_penalty
         self.penalty = check_number("penalty", penalty, 0.0)
         self.init_lambda = _fraction(init_lambda, "init_lambda")
         self.final_lambda = _fraction(final_lambda, "final_lambda")
@@ -235,6 +287,8 @@ class LWPR:
         )
         self.n_learned = 0
         self.n_pruned = 0
+        self._next_check = max(FIRST_CHECK, 50 * n)  # samples: see _check_fields
+        self._said: set[str] = set()
         # All outputs' fields, a row per output and field (layout in ``learners.lwpr_core``).
         self._mat_state = np.zeros((self.n_outputs, INITIAL_CAPACITY, N_MATS, n, n))
         self._vec_state = np.zeros((self.n_outputs, INITIAL_CAPACITY, N_VECS, n))
@@ -311,6 +365,8 @@ class LWPR:
             if status:
                 self._after_update(status, x, y)
             self.n_learned += 1
+            if self.n_learned == self._next_check:
+                self._check_fields()
             return
         z = self._normalise(check_vector(x, self.n_inputs, "x"))
         target = check_vector(y, self.n_outputs, "y")
@@ -327,6 +383,46 @@ class LWPR:
                 trace_sec = np.trace(mats[i_sec, D_])
                 self._remove_field(d, i_sec if trace_sec > trace_max else i_max)
         self.n_learned += 1
+        if self.n_learned == self._next_check:
+            self._check_fields()
+
+    def _check_fields(self) -> None:
+        """Say once (``warnings.warn``) when no field of an output predicts, and once when
+        an output added a field for more than half of the samples (``FIRST_CHECK``)."""
+        self._next_check *= 2
+        n, learned = self.n_inputs, self.n_learned
+        widths = np.atleast_1d(self.init_D)
+        shown = ", ".join(f"{value:.3g}" for value in widths)
+        metric = f"init_D {shown if widths.size == 1 else '(' + shown + ')'}, w_gen {self.w_gen:g}"
+        auto = default_metric(n)[0]
+        wider = auto if auto < np.mean(widths) else np.mean(widths) / 4
+        default = "" if wider == auto else f"; the default for {n} inputs is {auto:.3g}"
+        advice = f"a smaller init_D (e.g. {wider:.3g}{default})"
+        for d in range(self.n_outputs):
+            count = int(self._counts[d])
+            trusted = bool(np.any(self._scal_state[d, :count, TRUST]))
+            if not trusted and "untrusted" not in self._said:
+                self._said.add("untrusted")
+                warnings.warn(
+                    f"LWPR: after {learned} samples no receptive field of output {d} has "
+                    f"learned the more than {2 * n} samples a field needs to predict "
+                    f"({count} fields, {metric}), so every prediction is 0: the fields are "
+                    f"too narrow for these inputs; {advice} or a box (low, high) that fits "
+                    "the inputs widens them (said once)",
+                    UserWarning,
+                    stacklevel=3,
+                )
+            elif 2 * count > learned and "growth" not in self._said:
+                self._said.add("growth")
+                warnings.warn(
+                    f"LWPR: output {d} has {count} receptive fields after {learned} samples, "
+                    f"a new one for {count / learned:.0%} of them ({metric}): fields this "
+                    f"narrow for how the inputs fill the box each see few samples (a field "
+                    f"predicts after more than {2 * n}) and cost memory; {advice} or a "
+                    "smaller w_gen makes fewer (said once)",
+                    UserWarning,
+                    stacklevel=3,
+                )
 
     def _after_update(self, status: int, x: np.ndarray, y: np.ndarray) -> None:
         """The rare outcomes of the compiled update: a bad sample (nothing was learned),
