@@ -56,8 +56,8 @@ _DETECTOR_BYTES = 56 + 6 * 8 + 6 * 24
 # -- the nested network's detector: matched evidence in runs ----------------------------
 
 #: Columns of a ``RunDetectorBank`` row (per node).
-RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST, ALARMED, RAISED = range(9)
-ROW = 9
+RUNS, CUMSUM, MINIMUM, ONSET, RUN_SUM, RUN_COUNT, RUN_LAST, ALARMED, RAISED, LATEST = range(10)
+ROW = 10
 #: Indices into the parameter vector of ``path_update``.
 GAP, RUN_LENGTH, DELTA, THRESHOLD, CLIP, MEMORY = range(6)
 WARMUP, TRAINED, QUORUM, ALONE, WINDOW, SCALE = range(6, 12)
@@ -136,13 +136,43 @@ def path_update(rows, reference, seen, tally, path, subspaces, errors, length, t
 
 @register_jitable
 def current_alarms(rows, time, parameters):
-    """Alarmed detectors whose node had evidence in the last ``window`` samples: an alarm
-    is re-decided only at its node's runs, so one not visited since may be long stale."""
+    """Alarmed detectors that count towards a quorum now (``_counted``)."""
+    since = _change_onset(rows, time, parameters)
     count = 0
     for row in range(rows.shape[0]):
-        if rows[row, ALARMED] != 0.0 and time - rows[row, RUN_LAST] <= parameters[WINDOW]:
+        if _counted(rows[row], time, parameters, since):
             count += 1
     return count
+
+
+@register_jitable
+def _change_onset(rows, time, parameters):
+    """The change the alarms are counted for: the onset estimate of the most recently
+    raised alarm with recent evidence (-inf when there is none)."""
+    latest, since = -np.inf, -np.inf
+    for row in range(rows.shape[0]):
+        state = rows[row]
+        fresh = time - state[RUN_LAST] <= parameters[WINDOW]
+        if state[ALARMED] != 0.0 and fresh and state[RAISED] > latest:
+            latest, since = state[RAISED], state[ONSET]
+    return since
+
+
+@register_jitable
+def _counted(state, time, parameters, since):
+    """An alarm counts when its node had evidence in the last ``window`` samples (an alarm
+    is re-decided only at its node's runs, so one not visited since may be long stale),
+    its latest run still showed the rise (a mean excess above ``delta``: an alarm outlives
+    the change by the runs its statistic takes to fall back below the threshold, and a
+    quorum of such alarms would restart a network that has already recovered) and it was
+    raised at or after the onset of the change the quorum is counted for (one raised
+    before is evidence of an older change, or of none: a sparse node's bent map)."""
+    return (
+        state[ALARMED] != 0.0
+        and time - state[RUN_LAST] <= parameters[WINDOW]
+        and state[LATEST] > parameters[DELTA]
+        and state[RAISED] >= since
+    )
 
 
 def evidence_scale(n_outputs: int) -> float:
@@ -191,6 +221,7 @@ def _close_run(row, parameters, tally):
     """One Page-Hinkley step on the run's mean excess; the row's alarm state (counted in
     ``tally``) is whether its statistic is above the threshold now. Returns 1 on an alarm."""
     excess = min(row[RUN_SUM] / row[RUN_COUNT], parameters[CLIP])
+    row[LATEST] = excess
     alarm = 0
     if row[RUNS] >= parameters[WARMUP]:
         cumsum = row[CUMSUM] + excess - parameters[DELTA]
@@ -243,7 +274,11 @@ class RunDetectorBank:
        evidence in the last ``window`` samples (an alarm is re-decided only when its node
        is visited: in the ``quick`` suite's forearm step a depth-3 alarm last visited 538
        samples earlier, with an onset before the drift, completed a quorum that chopped the
-       root after the arm had recovered). One alarm alone is not a change: in the reach
+       root after the arm had recovered), and each raised at or after the onset estimate
+       of the most recently raised of them (an alarm raised before the change that alarm
+       saw is evidence of an older change, or of none: in a forearm step of the ``paper``
+       suite two of a quorum's three alarms were raised 3,520 and 329 samples before the
+       drift, and the root was chopped for them). One alarm alone is not a change: in the reach
        task a sparsely sampled node whose map was bent by a few samples in another part
        of its box errs persistently more where it was fitted
        (compound suite, noise only, a depth-2 node of ~50 samples), while a change of
@@ -263,10 +298,12 @@ class RunDetectorBank:
     inputs one whose rise the references (``memory``) absorb before the runs' evidence
     reaches ``threshold``; the measured limits are in ``NestedNetwork``'s docstring.
 
-    ``NestedTree`` then chops that node, or for a quorum the lowest common ancestor of
-    the alarmed nodes (the root when they lie in different first-level boxes: a global
-    change regrows the whole tree) back to the first time one of their alarms was raised
-    (``NestedTree.chop_confirmed`` says why).
+    ``NestedTree`` then responds at that node, or for a quorum at the lowest common
+    ancestor of the alarmed nodes, back to the first time one of their alarms was raised
+    (``NestedTree.chop_confirmed`` says why): a node below the root is chopped (a local
+    change regrows its region); the root, when the alarms lie in different first-level
+    boxes (a change of the whole map), keeps the partition and every node refits on its
+    parent's new map (``NestedTree.refresh``).
 
     Args:
         delta: tolerated rise of a run's mean log error, nats.
@@ -364,9 +401,12 @@ class RunDetectorBank:
         return int(self.state[index, RAISED])
 
     def alarmed(self, time: int) -> list[int]:
-        """Indices of the detectors alarmed at ``time`` (``current_alarms``), ascending."""
-        recent = time - self.state[:, RUN_LAST] <= self.parameters[WINDOW]
-        return np.flatnonzero((self.state[:, ALARMED] != 0.0) & recent).tolist()
+        """Indices of the detectors whose alarms count at ``time`` (``current_alarms``),
+        ascending."""
+        since = _change_onset(self.state, time, self.parameters)
+        return [
+            i for i, row in enumerate(self.state) if _counted(row, time, self.parameters, since)
+        ]
 
     def nbytes(self, n_rows: int) -> int:
         """Bytes of ``n_rows`` detectors' state."""

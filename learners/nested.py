@@ -4,7 +4,9 @@ The input box is split recursively into 2^n equal children; every node holds a l
 approximator trained by all samples routed through it, prediction uses the deepest node
 on the input's path, a subspace whose error stays above the threshold becomes a child, and
 a node whose prequential error departs from its history is chopped down (subtree removed,
-pre-change samples of its region dropped, node refitted from its own map). See
+pre-change samples of its region dropped, node refitted from its own map); a change of the
+whole map keeps the partition instead, every node refitted on its parent's new map
+(``NestedTree.refresh``). See
 ``learners.nested_tree`` for the geometry and bookkeeping, ``learners.node_models`` for
 the node approximators and ``learners.change_detection`` for the detector.
 

@@ -618,7 +618,7 @@ class CompiledTree(NestedTree):
         self.time += 1
         self._store_slot(slot, key, deepest, index)
         if status & ALARM:
-            self.chop(alarm_node, self.detectors.onset(alarm_node))
+            self.respond(alarm_node, self.detectors.onset(alarm_node))
         elif status & QUORUM:
             self.chop_confirmed()
         elif status & STOPPED_PAYING:
@@ -745,6 +745,11 @@ class CompiledTree(NestedTree):
             self._nodes, self._split_sum = nodes, split_sum
         self._nodes[node, CHILD] = -1
         self._nodes[node, GROUP] = 0
+        self._nodes[node, COUNT] = 0
+        self._nodes[node, NEEDED] = self._min_split
+        self._split_sum[node] = 0.0
+
+    def _restart_split_counts(self, node: int) -> None:
         self._nodes[node, COUNT] = 0
         self._nodes[node, NEEDED] = self._min_split
         self._split_sum[node] = 0.0

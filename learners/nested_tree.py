@@ -262,7 +262,7 @@ class NestedTree:
                 self.chop_confirmed()
                 return nodes, errors
             if fired >= 0:  # one detector confirmed a change alone
-                self.chop(nodes[fired], self.detectors.onset(nodes[fired]))
+                self.respond(nodes[fired], self.detectors.onset(nodes[fired]))
                 return nodes, errors
         if self.root_chop and self.shrinkage.subtree_stopped_paying():
             if self.children[0]:  # (armed only once the root had children)
@@ -479,7 +479,94 @@ class NestedTree:
         # change itself, it recovered within 50 trials).
         onset = max(self.detectors.onset(node) for node in alarmed)
         raised = min(self.detectors.raised(node) for node in alarmed)
-        return self.chop(ancestors[-1], max(onset, raised))
+        return self.respond(ancestors[-1], max(onset, raised))
+
+    def respond(self, node: int, onset: int) -> dict[str, int]:
+        """The response to a change confirmed at ``node``, in proportion to its extent: a
+        change whose alarms span the whole tree (``node`` is the root with children) keeps
+        the partition and refits every map (``refresh``) when the node models can carry a
+        parent's change down (linear maps); any other change is chopped where it is."""
+        if node == 0 and self.children[0] and self.model.carries_changes:
+            return self.refresh(onset)
+        return self.chop(node, onset)
+
+    def refresh(self, onset: int) -> dict[str, int]:
+        """Adapt the whole tree to a change of the whole map without regrowing it.
+
+        Every sample learned at or before ``onset`` is dropped, as a chop of the root would.
+        Unlike that chop, the partition stays, and so does what each node's map knows of
+        the map's shape (its refinement of its parent's map): top-down, each node takes
+        on its parent's change of map, rewritten in its own coordinates (the common part of
+        the change, which the root, refitted on every sample since the change, has already
+        learnt), forgets its confidence (P = v I: new samples dominate at once) and is
+        refitted on its region's samples after the change. A region that no sample has
+        visited since the change thus predicts with the old refinement on the new coarse
+        map, not with the stale old map; the split counts and detectors start afresh.
+        """
+        dropped = self._drop_samples(onset)
+        self._update_prior()
+        change: dict[int, np.ndarray] = {}
+        nodes = [0, *self.subtree(0)]  # parents before their children
+        for node in nodes:
+            before = self.model.weights(node).copy()
+            parent = self.parent[node]
+            if parent >= 0:
+                self.model.carry(node, parent, change[parent])
+            self.model.restart(node)
+            self.model.fit(node, *self._region_samples(node))
+            change[node] = self.model.weights(node) - before
+            self._restart_split_counts(node)
+            if self.detectors is not None:
+                self.detectors.reset(node, self.time)
+        if self.shrinkage is not None:
+            self.shrinkage.reset()  # the losses scored the maps before the change
+        event = {
+            "sample": self.time,
+            "onset": int(onset),
+            "depth": 0,
+            "nodes_removed": 0,
+            "nodes_kept": len(nodes),
+            "samples_dropped": dropped,
+        }
+        self.events.append(event)
+        self.n_chops += 1
+        return event
+
+    def _drop_samples(self, onset: int) -> int:
+        """Drop every stored sample learned at or before ``onset``; return how many."""
+        dropped = 0
+        for bin_key in list(self.bins):
+            slots = self.bins[bin_key]
+            old = 0
+            for slot in slots:  # arrival order: the old ones first
+                if self.sample_time[slot] > onset:
+                    break
+                old += 1
+            if not old:
+                continue
+            node = self.bin_node[bin_key]
+            self._add_to_group(node, self.child_index(node, bin_key), -old)
+            for slot in islice(slots, old):
+                self.slot_bin[slot] = None
+            dropped += old
+            if old == len(slots):
+                self._remove_bin(bin_key)
+            else:
+                self.bins[bin_key] = slot_list(list(islice(slots, old, None)))
+        self.n_live -= dropped
+        return dropped
+
+    def _region_samples(self, node: int) -> tuple[np.ndarray, np.ndarray]:
+        """The newest ``max_train`` stored samples of ``node``'s box (its subtree's too)."""
+        region = [node, *self.subtree(node)]
+        slots = self._slots([b for n in region for group in self.groups[n].values() for b in group])
+        slots = slots[-self.max_train :]
+        return self.sample_x[slots], self.sample_y[slots]
+
+    def _restart_split_counts(self, node: int) -> None:
+        """Forget every subspace's error count of ``node`` (the next check after the
+        usual minimum of samples)."""
+        self.split_stats[node] = {}
 
     def chop_to_root(self) -> dict[str, int]:
         """Chop the whole subtree when it stopped paying (``learners.shrinkage``): the

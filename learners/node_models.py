@@ -95,6 +95,9 @@ class LinearNodes(_NodeArrays):
             repeated point for thousands of samples.
     """
 
+    #: A parent's change of map can be carried down to its children (``carry``).
+    carries_changes = True
+
     def __init__(self, n_inputs: int, n_outputs: int, *, prior_variance=100.0, forgetting=1.0):
         m = n_inputs + 1
         super().__init__(n_inputs, n_outputs, n_outputs * m + m * m)
@@ -125,6 +128,17 @@ class LinearNodes(_NodeArrays):
             weights[:, :-1] = slopes * scale
             weights[:, -1] = parent_weights[:, -1] + slopes @ shift
             self.state[node, self._weights] = weights.ravel()
+
+    def carry(self, node: int, parent: int, parent_change: np.ndarray) -> None:
+        """Add ``parent_change``, a change of the parent's map in the parent's coordinates,
+        to ``node``'s map, rewritten in the node's coordinates (``init_node``'s rewrite:
+        the same change of the function on the node's box)."""
+        scale, shift = self._from_parent(node, parent)
+        slopes = parent_change[:, :-1]
+        change = np.empty_like(parent_change)
+        change[:, :-1] = slopes * scale
+        change[:, -1] = parent_change[:, -1] + slopes @ shift
+        self.state[node, self._weights] += change.ravel()
 
     def restart(self, node: int) -> None:
         """Keep ``node``'s map but forget its confidence: P = v I (after a chop-down)."""
@@ -211,6 +225,10 @@ class FeedForwardNodes(_NodeArrays):
             training (keeps few-sample fits near the inherited function).
         rng: generator for the root's initial hidden weights.
     """
+
+    #: A net's change is no map to rewrite in a child's coordinates: a global change
+    #: chops the tree instead (``NestedTree.respond``).
+    carries_changes = False
 
     def __init__(
         self,

@@ -94,10 +94,12 @@ def test_the_readme_snippets_run_without_the_suite_runs(tmp_path):
     assert (tmp_path / "my-study-b.yaml").read_text().count("anneal_samples: 1000") == 1
     # The own-learner suite leaves room to measure recovery: at least 4 windows of W trials
     # after its drift (at trial 150 of 200, no learner's median recovered before the end).
-    suite = yaml.safe_load((tmp_path / "my-learner.yaml").read_text())
-    (scenario,) = suite["scenarios"]
-    (drift,) = scenario["perturbations"]
-    assert suite["trials"] - drift["schedule"]["at"] >= 4 * RecoveryCriterion().window
+    for name in ("my-learner", "my-study"):
+        suite = yaml.safe_load((tmp_path / f"{name}.yaml").read_text())
+        (scenario,) = suite["scenarios"]
+        last = max(int(drift["schedule"]["at"]) for drift in scenario["perturbations"]
+                   if "at" in drift["schedule"])  # fmt: skip
+        assert suite["trials"] - last >= 4 * RecoveryCriterion().window, name
 
 
 @pytest.mark.slow

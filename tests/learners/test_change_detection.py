@@ -13,7 +13,10 @@ from hypothesis import strategies as st
 
 from learners.change_detection import (
     ALARMED,
+    LATEST,
+    ONSET,
     QUORUM_REACHED,
+    RAISED,
     RUN_LAST,
     PageHinkley,
     PageHinkleyBank,
@@ -155,6 +158,7 @@ class ReferenceRunNode:
         self.runs, self.m, self.minimum, self.onset = 0, 0.0, 0.0, time
         self.alarmed = False  # the statistic above the threshold at the latest run
         self.raised = None  # when the current alarm was raised (the end of its run)
+        self.latest = 0.0  # the latest run's mean excess (clipped)
 
 
 class ReferenceRunDetectors:
@@ -186,6 +190,7 @@ class ReferenceRunDetectors:
     def _close_run(self, node) -> bool:
         """One Page-Hinkley step on the run's mean excess (clipped); True on an alarm."""
         excess = min(sum(node.run) / len(node.run), self.clip)
+        node.latest = excess
         alarm = False
         if node.runs >= self.warmup:
             node.m += excess - self.delta
@@ -237,12 +242,19 @@ class ReferenceRunDetectors:
         return QUORUM_REACHED if alarmed and quorum else -1
 
     def current_alarms(self, time) -> list[int]:
-        """Alarmed nodes with evidence in the last ``window`` samples."""
-        return [
-            index
+        """Alarmed nodes with evidence in the last ``window`` samples whose latest run's
+        excess is above delta, raised at or after the onset estimate of the most recently
+        raised alarm with recent evidence."""
+        fresh = [
+            (index, node)
             for index, node in sorted(self.nodes.items())
             if node.alarmed and time - node.run_last <= self.window
         ]
+        newest = max(fresh, key=lambda pair: (pair[1].raised, -pair[0]))[1] if fresh else None
+        fresh = [(i, node) for i, node in fresh if node.latest > self.delta]
+        if not fresh:
+            return []
+        return [index for index, node in fresh if node.raised >= newest.onset]
 
 
 def flags_of(reference, depth) -> list[int]:
@@ -314,10 +326,10 @@ def test_run_detector_bank_defaults_and_size():
     documented = [5, 40, 0.5, 12.0, 4.0, 100, 5, 3, 1, 12.0, 400, 1.0]
     assert bank.parameters.tolist() == documented
     bank.reset(10, 3)
-    assert bank.state.shape[1] == 9 and bank.reference.shape[1] == bank.seen.shape[1] == 4
+    assert bank.state.shape[1] == 10 and bank.reference.shape[1] == bank.seen.shape[1] == 4
     assert len(bank.state) >= 11 and bank.onset(10) == 3
-    assert bank.nbytes(3) == 3 * 8 * (9 + 2 * 4)
-    assert RunDetectorBank().nbytes(1) == 8 * (9 + 2)  # one subspace unless told
+    assert bank.nbytes(3) == 3 * 8 * (10 + 2 * 4)
+    assert RunDetectorBank().nbytes(1) == 8 * (10 + 2)  # one subspace unless told
 
 
 @pytest.mark.parametrize("n_outputs", [1, 2, 3, 5, 8])
@@ -350,6 +362,8 @@ def quorum_with_an_alarm_last_seen(lag: int, window: int = 50) -> list[int]:
     for node in (0, 1):
         bank.reset(node, 0)
     bank.state[1, ALARMED], bank.tally[0] = 1.0, 1.0
+    bank.state[1, RAISED] = 20  # at node 0's onset: raised for the same change
+    bank.state[1, LATEST] = 4.0  # its latest run still in excess
     answers = []
     for time in range(1, 41):
         bank.state[1, RUN_LAST] = time - lag
@@ -372,5 +386,57 @@ def test_an_alarm_without_recent_evidence_does_not_count_towards_the_quorum():
     for node in (0, 1, 2):
         bank.reset(node, 0)
     bank.state[:3, ALARMED] = 1.0
+    bank.state[:3, LATEST] = 4.0
+    bank.state[:3, RAISED] = [100, 150, 151]
     bank.state[:3, RUN_LAST] = [100, 150, 151]
     assert bank.alarmed(200) == [1, 2]  # node 0 last had evidence 100 samples ago
+
+
+def quorum_with_an_alarm_raised(at: int, latest: float = 4.0, window: int = 50) -> list[int]:
+    """``quorum_with_an_alarm_last_seen``'s stream (node 0's errors jump at sample 21, so
+    its onset estimate is 20), with node 1's alarm kept fresh (evidence every sample),
+    raised at sample ``at`` and its latest run's excess ``latest``."""
+    bank = RunDetectorBank(quorum=2, window=window, warmup=0, run_length=1, trained=1,
+                           threshold=2.0, alone=1e9, n_subspaces=1)  # fmt: skip
+    for node in (0, 1):
+        bank.reset(node, 0)
+    bank.state[1, ALARMED], bank.tally[0] = 1.0, 1.0
+    bank.state[1, LATEST] = latest
+    answers = []
+    for time in range(1, 41):
+        bank.state[1, RUN_LAST], bank.state[1, RAISED] = time, at
+        error = 1.0 if time <= 20 else math.exp(4.0)
+        answer = bank.update([0], [0], [error], time)
+        if time > 20:
+            answers.append(answer)
+        if answer == QUORUM_REACHED:
+            break
+    assert bank.onset(0) == 20
+    return answers
+
+
+def test_an_alarm_raised_before_the_change_does_not_count_towards_the_quorum():
+    """An alarm raised before the onset of the change that the newest alarm saw is evidence
+    of an older change (or of none), not of this one: in a forearm step two of a quorum's
+    three alarms were raised 3,520 and 329 samples before the drift."""
+    assert quorum_with_an_alarm_raised(20)[-1] == QUORUM_REACHED  # at the onset: counts
+    stale = quorum_with_an_alarm_raised(19)
+    assert len(stale) == 20 and set(stale) == {-1}
+    bank = RunDetectorBank(window=50, n_subspaces=1)
+    for node in (0, 1, 2):
+        bank.reset(node, 0)
+    bank.state[:3, ALARMED] = 1.0
+    bank.state[:3, LATEST] = 4.0
+    bank.state[:3, RUN_LAST] = [199, 199, 199]
+    bank.state[:3, RAISED] = [149, 150, 180]
+    bank.state[:3, ONSET] = [100, 120, 150]  # the newest (node 2) saw a change after 150
+    assert bank.alarmed(200) == [1, 2]
+
+
+def test_an_alarm_whose_latest_run_shows_no_rise_does_not_count_towards_the_quorum():
+    """An alarm outlives its change by the runs its statistic takes to fall back: one whose
+    latest run's excess is at or below delta (0.5 here) no longer says the change is there,
+    and a quorum of such alarms would restart a network that has already recovered."""
+    assert quorum_with_an_alarm_raised(20, latest=0.51)[-1] == QUORUM_REACHED
+    stale = quorum_with_an_alarm_raised(20, latest=0.5)
+    assert len(stale) == 20 and set(stale) == {-1}

@@ -206,6 +206,20 @@ def test_compiled_core_chops_to_the_root_as_the_reference():
     assert_same_tree(*nets, TOLERANCE_FORGETTING)
 
 
+def test_compiled_core_refreshes_the_tree_as_the_reference():
+    """A change of the whole map (a quorum across first-level boxes) keeps the partition in
+    both cores alike: the refresh's dropped samples, carried maps and refits agree."""
+    from tests.learners.test_nested_learning import HIGH, LOW, global_shift_stream
+
+    x, y = global_shift_stream(3, 8000, 1500)
+    nets = [NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, core=core)
+            for core in ("compiled", "numpy")]  # fmt: skip
+    learn_side_by_side(nets, x, y)
+    events = nets[1].events
+    assert [event["nodes_removed"] for event in events][:1] == [0] and events[0]["nodes_kept"] > 1
+    assert_same_tree(*nets, TOLERANCE_FORGETTING)
+
+
 def test_compiled_core_switches_regime_as_the_reference():
     """``regime="auto"`` switching to the coarse settings mid-stream (10 inputs, noise 1):
     both cores switch at the same sample and stay the same learner, through the chop back

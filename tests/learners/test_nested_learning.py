@@ -99,6 +99,84 @@ def test_nested_chops_on_a_change_and_recovers_faster_than_without_chop():
     assert np.isfinite(recovery_window(curves[True]))
 
 
+def global_shift_stream(seed: int, n_before: int, n_after: int):
+    """A change of the whole map that keeps its shape: every output tilted and offset."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(LOW, HIGH, (n_before + n_after, 5))
+    y = smooth(x)
+    y[n_before:] += 0.4 + 0.3 * x[n_before:, :3]
+    return x, y + 0.01 * rng.normal(size=y.shape)
+
+
+def test_a_global_change_keeps_the_partition_and_recovers_faster_than_regrowing():
+    """A change everywhere is answered by ``NestedTree.refresh``: no node removed, every
+    sample before the change dropped, each node's refinement kept on its parent's new map.
+    Regrowing the tree from its root (the former response, ``chop``) throws the partition
+    away and is much slower to recover."""
+    n_before, n_after = 8_000, 4_000
+    x, y = global_shift_stream(3, n_before, n_after)
+    errors, nets = {}, {}
+    for response in ("refresh", "regrow"):
+        net = nets[response] = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0)
+        if response == "regrow":
+            net.tree.respond = net.tree.chop
+        errors[response] = prequential_errors(net, x, y)
+    event = nets["refresh"].events[0]
+    regrown = nets["regrow"].events[0]
+    assert event["sample"] == regrown["sample"] and event["depth"] == 0  # the same alarm
+    assert event["nodes_removed"] == 0 and event["nodes_kept"] == regrown["nodes_removed"] + 1
+    assert n_before <= event["onset"] < event["sample"]
+    assert event["samples_dropped"] == regrown["samples_dropped"] >= n_before - 100
+    tree = nets["refresh"].tree
+    assert all(tree.sample_time[s] > event["onset"] for slots in tree.bins.values() for s in slots)
+    after = slice(event["sample"], event["sample"] + 1000)  # measured: 0.051 against 0.117
+    assert errors["refresh"][after].mean() * 2 < errors["regrow"][after].mean()
+    assert errors["refresh"][-1000:].mean() <= errors["regrow"][-1000:].mean()
+
+
+def test_a_refresh_restarts_every_node_on_its_carried_map_and_refits_it():
+    """After a refresh each node's confidence is the prior's plus its region's samples
+    since the change (P = inv(I / v + sum phi phi')), exactly; a node without samples since
+    keeps its own refinement, its function moved exactly as its parent's did."""
+    rng = np.random.default_rng(5)
+    x = rng.uniform(LOW, HIGH, (6000, 5))
+    # The seed's settings: no forgetting, a fixed prior (the fit's formula below).
+    net = NestedNetwork(low=LOW, high=HIGH, n_outputs=3, seed=0, chop=False, regime="seed")
+    for xi, yi in zip(x, smooth(x), strict=True):
+        net.learn_one(xi, yi)
+    tree = net.tree
+    nodes = [0, *tree.subtree(0)]
+    probe = {n: np.mean(tree.box(n), axis=0)[None] for n in nodes}
+
+    def functions():  # each node's and its parent's prediction at the node's centre
+        return {
+            n: (
+                tree.model.predict_many(n, probe[n]),
+                tree.model.predict_many(tree.parent[n], probe[n]),
+            )
+            for n in nodes[1:]
+        }
+
+    before = functions()
+    event = tree.refresh(tree.time - 30)
+    assert event["nodes_removed"] == 0 and event["nodes_kept"] == len(nodes)
+    assert event["samples_dropped"] == 6000 - 30
+    after, kinds = functions(), set()
+    for node in nodes:
+        samples = tree._region_samples(node)[0]
+        phi = np.hstack([tree.model._local(node, samples), np.ones((len(samples), 1))])
+        expected = np.eye(6) / tree.model.prior_variance + phi.T @ phi
+        np.testing.assert_allclose(
+            np.linalg.inv(tree.model.covariance(node)), expected, rtol=1e-6, atol=1e-9
+        )
+        if node and not len(samples):
+            (own_before, parent_before), (own_after, parent_after) = before[node], after[node]
+            np.testing.assert_allclose(own_after - own_before, parent_after - parent_before,
+                                       atol=1e-9)  # fmt: skip
+        kinds.add(len(samples) > 0)
+    assert kinds == {True, False}  # nodes with and without samples since the change
+
+
 def test_nested_after_a_root_chop_keeps_its_map_splits_again_and_recovers():
     """Regression: a root chop used to restart the root from the zero map; on the reach
     task the trials after it taught only "no move at the goal" (one point), so the map

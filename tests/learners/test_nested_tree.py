@@ -17,7 +17,7 @@ from hypothesis import currently_in_test_context, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
-from learners.change_detection import ALARMED, ONSET, RAISED, RUN_LAST
+from learners.change_detection import ALARMED, LATEST, ONSET, RAISED, RUN_LAST
 from learners.nested import NestedFeedForward, NestedNetwork
 from tests.conftest import examples
 
@@ -159,6 +159,35 @@ def check_invariants(net) -> None:
     event(f"sample cap reached: {tree.time > tree.max_samples}")
 
 
+def check_refresh(net, chop, stored, xc, subtree_size) -> None:
+    """A refresh (``NestedTree.refresh``): no node removed, every sample up to the event's
+    onset dropped and no other, every detector fresh, every node's confidence restarted
+    and refitted on its region's samples since (the exact formula: seed settings only)."""
+    tree, time, onset = net.tree, net.tree.time, chop["onset"]
+    assert chop["depth"] == 0 and chop["nodes_removed"] == 0
+    assert len(tree.subtree(0)) == subtree_size == chop["nodes_kept"] - 1
+    stored = dict(stored)
+    stored[time] = xc
+    stored = {t: v for t, v in stored.items() if t > time - tree.max_samples}
+    assert chop["samples_dropped"] == sum(t <= onset for t in stored)
+    now = {int(tree.sample_time[s]) for b in tree.bins.values() for s in b}
+    assert now == {t for t in stored if t > onset}
+    for node in [0, *tree.subtree(0)]:
+        fresh = copy.deepcopy(tree.detectors)
+        fresh.reset(node, time)
+        for name in ("state", "reference", "seen"):
+            assert np.array_equal(getattr(tree.detectors, name)[node], getattr(fresh, name)[node])
+        if net.forgetting == 1.0:
+            samples = tree._region_samples(node)[0]
+            phi = np.hstack([tree.model._local(node, samples), np.ones((len(samples), 1))])
+            expected = np.eye(tree.n_inputs + 1) / tree.model.prior_variance + phi.T @ phi
+            np.testing.assert_allclose(
+                np.linalg.inv(tree.model.covariance(node)), expected, rtol=1e-6, atol=1e-9
+            )
+    if currently_in_test_context():
+        event("automatic refresh of the whole tree")
+
+
 def learn_checking_automatic_chops(net, x, y) -> None:
     """Learn one sample; when it set off a chop, check what was cut and kept: the chop
     event's node is on the sample's path at the event's depth, it has no subtree left,
@@ -181,6 +210,9 @@ def learn_checking_automatic_chops(net, x, y) -> None:
     time, onset = tree.time, chop["onset"]
     assert chop["sample"] == time and 0 <= onset < time
     node = path[chop["depth"]]
+    if "nodes_kept" in chop:  # a change of the whole map: the tree kept, refreshed
+        check_refresh(net, chop, stored, xc, subtree_sizes[0])
+        return
     assert tree.depth[node] == chop["depth"] and tree.subtree(node) == []
     assert chop["nodes_removed"] == subtree_sizes[node]
     stored[time] = xc
@@ -659,7 +691,7 @@ def test_a_quorum_chops_the_common_ancestor_back_to_the_first_raise(onsets, rais
     ancestor = next(m for m, path in paths.items() if path == common)
     state = tree.detectors.state
     for node, onset, raised in zip(triple, onsets, raises, strict=True):
-        state[node, [ALARMED, RUN_LAST, ONSET, RAISED]] = 1, tree.time, onset, raised
+        state[node, [ALARMED, RUN_LAST, ONSET, RAISED, LATEST]] = 1, tree.time, onset, raised, 4
     removed = len(tree.subtree(ancestor))
     event = tree.chop_confirmed()
     assert event["depth"] == tree.depth[ancestor] and event["nodes_removed"] == removed

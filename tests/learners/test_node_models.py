@@ -227,3 +227,27 @@ def test_node_model_defaults_are_the_nested_networks():
         assert getattr(linear, name) == learner[name].default, name
     net = NestedFeedForward(low=-np.ones(2), high=np.ones(2), n_outputs=1, seed=0)
     assert net.tree.model.weight_decay == 1e-3 and net.tree.model.hidden == 5
+
+
+@settings(max_examples=examples(50), deadline=None)
+@given(n_inputs=st.integers(1, 4), n_outputs=st.integers(1, 3), seed=st.integers(0, 2**16))
+def test_a_carried_change_is_the_parents_change_of_function_on_the_childs_box(
+    n_inputs, n_outputs, seed
+):
+    """``LinearNodes.carry`` (the refresh after a global change): the child's function
+    changes by exactly the parent's change of function, wherever in the child's box."""
+    rng = np.random.default_rng(seed)
+    nodes = LinearNodes(n_inputs, n_outputs)
+    centre, half = rng.normal(size=n_inputs), rng.uniform(0.5, 2.0, n_inputs)
+    nodes.init_node(0, -1, centre, half)
+    nodes.state[0, nodes._weights] = rng.normal(size=n_outputs * (n_inputs + 1))
+    child_half = half * rng.uniform(0.1, 0.5, n_inputs)
+    child_centre = centre + (half - child_half) * rng.uniform(-1, 1, n_inputs)
+    nodes.init_node(1, 0, child_centre, child_half)
+    nodes.state[1, nodes._weights] += rng.normal(size=n_outputs * (n_inputs + 1))  # its own
+    change = rng.normal(size=(n_outputs, n_inputs + 1))
+    x = child_centre + child_half * rng.uniform(-1, 1, (20, n_inputs))
+    before = nodes.predict_many(1, x)
+    nodes.carry(1, 0, change)
+    parent_change = np.hstack([(x - centre) / half, np.ones((len(x), 1))]) @ change.T
+    np.testing.assert_allclose(nodes.predict_many(1, x) - before, parent_change, atol=1e-9)

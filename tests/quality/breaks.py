@@ -41,17 +41,18 @@ class Break:
 BREAKS = (
     Break(
         "root-chops",
-        "every alarm chops the whole tree (the root), not the alarmed nodes' common ancestor",
+        "every confirmed change chops the whole tree down to its root (no local chop, and no "
+        "refresh that keeps the partition)",
         NESTED,
         (
             (
                 "learners/nested_tree.py",
-                "return self.chop(ancestors[-1], max(onset, raised))",
+                "return self.respond(ancestors[-1], max(onset, raised))",
                 "return self.chop(0, max(onset, raised))",
             ),
             (
                 "learners/nested_core.py",
-                "self.chop(alarm_node, self.detectors.onset(alarm_node))",
+                "self.respond(alarm_node, self.detectors.onset(alarm_node))",
                 "self.chop(0, self.detectors.onset(alarm_node))",
             ),
         ),
@@ -109,6 +110,18 @@ BREAKS = (
         "the detector's quorum dropped to one alarm (a chop on the no-drift control)",
         NESTED,
         (("learners/nested.py", "detector_quorum: int = 3,", "detector_quorum: int = 1,"),),
+    ),
+    Break(
+        "stale-alarms-count",
+        "alarms raised before the change, or whose node no longer errs, count towards a quorum",
+        NESTED,
+        (
+            (
+                "learners/change_detection.py",
+                "and state[LATEST] > parameters[DELTA]\n        and state[RAISED] >= since",
+                "and True",
+            ),
+        ),
     ),
     Break(
         "nested-split-coarse",
