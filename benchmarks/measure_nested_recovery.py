@@ -29,7 +29,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from measurements import REPOSITORY, add_markdown_option, command, write_markdown  # noqa: E402
+from measurements import REPOSITORY, add_markdown_option, command, write_markdown
 
 SUITES = ("quick", "paper", "link-wear", "camera-recalibration", "joint-offset", "compound")
 BEFORE = "before"
