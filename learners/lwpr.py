@@ -123,20 +123,23 @@ INITIAL_CAPACITY = 8
 EXAMPLE_INIT_D, EXAMPLE_INIT_ALPHA, EXAMPLE_PENALTY = 50.0, 50.0, 1e-6
 #: Inputs up to which the example's metric is the default: the reach task has 5, and its
 #: samples, which spread over about a third of its box per input, need fields that narrow
-#: (init_D 25 there makes the median e3 2.5 times larger; docs/learners/lwpr.md).
+#: (init_D 25 there makes the median e3 2.5-2.8 times larger; docs/learners/lwpr.md).
 EXAMPLE_INPUTS = 5
-#: Beyond ``EXAMPLE_INPUTS`` inputs the default init_D falls as n^-WIDENING: measured on
-#: inputs that fill the box (benchmarks/measure_peer_defaults.py), the smallest power that
-#: keeps 10 and 20 inputs below about 1,000 fields per output in 20,000 samples (the power
-#: 4, init_D 3.1 at 10 inputs, left 4,364); with the example's width every sample of a
-#: 10-input stream got a field of its own (20,000) and none ever predicted.
+#: Beyond ``EXAMPLE_INPUTS`` inputs the default init_D falls as n^-WIDENING. Of the powers
+#: 4, 4.5 and 5, 4.5 gave the lowest prequential MAE on the 10-input tuning streams of
+#: benchmarks/measure_peer_defaults.py (0.500 and 0.526 of the running mean's, with 772 and
+#: 2,899 fields in 20,000 samples; 4: 0.525, 0.563; 5: 0.562, 0.562); on the 20-input ones
+#: all three are within 0.006. With the example's width every sample of those streams got a
+#: field of its own (20,000) and none ever predicted.
 WIDENING = 4.5
 #: The fields are checked after max(FIRST_CHECK, 50 n) samples and every doubling of that
 #: count: an output with no trustworthy field (none predicts) is reported, and one that added
-#: a field for more than half of the samples. The default metric on 5 inputs that fill the
-#: box has its first trustworthy field after 846 samples and 952 fields after 1,024 (the
-#: growth is reported); the reach task has 139 fields per output after 1,024.
+#: a field for more than GROWTH_SHARE of the samples. On inputs that fill the box, the
+#: default metric at 5 inputs has its first trustworthy field after 846 samples and a field
+#: for 93 % of the first 1,024 (reported), at 10 inputs for 51 % of them (not reported); the
+#: reach task has 139 fields per output after 1,024.
 FIRST_CHECK = 1024
+GROWTH_SHARE = 0.75
 
 
 def _positive(value, name: str) -> float:
@@ -388,7 +391,7 @@ class LWPR:
 
     def _check_fields(self) -> None:
         """Say once (``warnings.warn``) when no field of an output predicts, and once when
-        an output added a field for more than half of the samples (``FIRST_CHECK``)."""
+        an output added a field for most samples (``FIRST_CHECK``, ``GROWTH_SHARE``)."""
         self._next_check *= 2
         n, learned = self.n_inputs, self.n_learned
         widths = np.atleast_1d(self.init_D)
@@ -401,7 +404,9 @@ class LWPR:
         for d in range(self.n_outputs):
             count = int(self._counts[d])
             trusted = bool(np.any(self._scal_state[d, :count, TRUST]))
-            if not trusted and "untrusted" not in self._said:
+            if not trusted:
+                if "untrusted" in self._said:
+                    continue
                 self._said.add("untrusted")
                 warnings.warn(
                     f"LWPR: after {learned} samples no receptive field of output {d} has "
@@ -412,7 +417,7 @@ class LWPR:
                     UserWarning,
                     stacklevel=3,
                 )
-            elif 2 * count > learned and "growth" not in self._said:
+            elif count > GROWTH_SHARE * learned and "growth" not in self._said:
                 self._said.add("growth")
                 warnings.warn(
                     f"LWPR: output {d} has {count} receptive fields after {learned} samples, "

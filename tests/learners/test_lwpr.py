@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from learners.lwpr import LWPR
+from learners.lwpr import LWPR, default_metric
 from learners.lwpr_core import (
     ALPHA,
     BETA,
@@ -830,3 +831,113 @@ def test_the_speed_benchmark_agrees_with_the_c_library(tmp_path, monkeypatch):
         assert row["difference"] < 1e-12, row["name"]
         assert row["end_fields"] == row["end_fields_theirs"]
     assert page.read_text().startswith("# LWPR against the authors' C library")
+
+
+# --- defaults derived from the input count, and the warnings --------------------------------
+
+
+def ridge_stream(n: int, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs uniform in [0, 1]^n, y = sin(1.5 s1) + 0.5 cos(1.5 s2) on two random unit
+    directions (the ``ridge`` streams of benchmarks/measure_peer_defaults.py)."""
+    rng = np.random.default_rng(seed)
+    directions = rng.standard_normal((2, n))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    x = rng.uniform(size=(count, n))
+    s = (x - 0.5) @ directions.T * 2.0 * np.sqrt(3.0)
+    return x, (np.sin(1.5 * s[:, 0]) + 0.5 * np.cos(1.5 * s[:, 1]))[:, None]
+
+
+def prequential(model: LWPR, x: np.ndarray, y: np.ndarray) -> tuple[float, list[str]]:
+    """(prequential MAE / that of the running mean, the warnings the stream raised)."""
+    error = baseline = mean = 0.0
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for i, (xi, yi) in enumerate(zip(x, y, strict=True)):
+            error += abs(model.predict_one(xi)[0] - yi[0])
+            baseline += abs(mean - yi[0])
+            model.learn_one(xi, yi)
+            mean += (yi[0] - mean) / (i + 1)
+    return error / baseline, [str(w.message) for w in caught]
+
+
+def test_the_default_metric_is_the_librarys_example_up_to_5_inputs_then_wider():
+    for n in (1, 2, 5):
+        assert default_metric(n) == (50.0, 50.0, 1e-6)
+        model = LWPR(low=np.zeros(n), high=np.ones(n), n_outputs=1)
+        assert (model.init_D, model.init_alpha, model.penalty) == (50.0, 50.0, 1e-6)
+    metrics = [default_metric(n) for n in range(5, 21)]
+    widths = [init_d for init_d, _, _ in metrics]
+    assert np.all(np.diff(widths) < 0)
+    for init_d, init_alpha, penalty in metrics:
+        # the metric's step relative to M (alpha / D) and the penalty's weight (penalty D^2)
+        # stay the example's
+        assert init_alpha / init_d == pytest.approx(1.0, rel=1e-12)
+        assert penalty * init_d**2 == pytest.approx(1e-6 * 50.0**2, rel=1e-12)
+    model = LWPR(low=np.zeros(10), high=np.ones(10), n_outputs=1)
+    assert model.init_D == default_metric(10)[0] == pytest.approx(50 * 0.5**4.5)
+    np.testing.assert_array_equal(model._init_m, np.sqrt(model.init_D) * np.eye(10))
+    assert model._params[0] == model.penalty / 10  # PENALTY, divided by the input count
+
+
+def test_explicit_settings_mean_what_they_meant_whatever_the_input_count():
+    model = LWPR(
+        low=np.zeros(10), high=np.ones(10), n_outputs=1, init_D=50.0, init_alpha=50.0,
+        penalty=1e-6,
+    )  # fmt: skip
+    assert (model.init_D, model.init_alpha, model.penalty) == (50.0, 50.0, 1e-6)
+    x, y = ridge_stream(10, 400)
+    spelt_out = LWPR(low=np.zeros(10), high=np.ones(10), n_outputs=1, init_D=(50.0,) * 10)
+    for xi, yi in zip(x, y, strict=True):
+        model.learn_one(xi, yi)
+        spelt_out.learn_one(xi, yi)
+    assert model._n_rfs == [400]  # the example's width in 10 inputs: a field per sample
+    assert spelt_out._n_rfs == [400] and spelt_out.init_alpha == default_metric(10)[1]
+    with pytest.raises(ValueError, match="init_D"):
+        LWPR(low=[0.0], high=[1.0], n_outputs=1, init_D="wide")
+
+
+@pytest.mark.parametrize("n_inputs", [10, 20])
+def test_the_defaults_learn_where_the_examples_width_never_predicts(n_inputs):
+    """10 and 20 inputs filling the box: with the defaults the prequential MAE is well below
+    the running mean's and the fields few; with the library example's width (HEAD's
+    default) every sample gets a field of its own and every prediction is 0, and the model
+    says so."""
+    x, y = ridge_stream(n_inputs, 3000, seed=n_inputs)
+    box = {"low": np.zeros(n_inputs), "high": np.ones(n_inputs), "n_outputs": 1}
+    default = LWPR(**box)
+    ratio, said = prequential(default, x, y)
+    assert ratio < 0.8, ratio
+    assert default.stats()["n_receptive_fields"] < len(x) / 3
+    assert said == []
+    example = LWPR(**box, init_D=50.0, init_alpha=50.0, penalty=1e-6)
+    ratio, said = prequential(example, x, y)
+    assert ratio > 0.95 and example._n_rfs == [3000]
+    assert all(example.predict_one(xi)[0] == 0.0 for xi in x[:50])
+    assert len(said) == 1 and "no receptive field of output 0" in said[0], said
+    assert f"a smaller init_D (e.g. {default_metric(n_inputs)[0]:.3g})" in said[0]
+
+
+def test_fields_grown_for_most_samples_are_said_once_and_a_concentrated_stream_is_not():
+    """5 inputs filling the box with the defaults: a field for 93 % of the first 1,024
+    samples, said once (by 4,096 samples) naming a smaller init_D; the same function with
+    the inputs concentrated as on the reach task (a third of the box per input) says
+    nothing."""
+    x, y = ridge_stream(5, 4096, seed=5)
+    box = {"low": np.zeros(5), "high": np.ones(5), "n_outputs": 1}
+    ratio, said = prequential(LWPR(**box), x, y)
+    assert ratio < 0.7
+    assert len(said) == 1 and "receptive fields after 1024 samples" in said[0], said
+    assert "a smaller init_D (e.g. 12.5; the default for 5 inputs is 50)" in said[0]
+    concentrated = np.clip(0.5 + 0.17 * np.random.default_rng(1).standard_normal(x.shape), 0, 1)
+    model = LWPR(**box)
+    _, said = prequential(model, concentrated, y)
+    assert said == [] and 0 < model._n_rfs[0] < 2048
+
+
+def test_a_pickled_model_does_not_repeat_what_it_said():
+    x, y = ridge_stream(10, 1100, seed=3)
+    model = LWPR(low=np.zeros(10), high=np.ones(10), n_outputs=1, init_D=50.0)
+    _, said = prequential(model, x, y)
+    assert len(said) == 1
+    _, said = prequential(pickle.loads(pickle.dumps(model)), *ridge_stream(10, 3000, seed=4))
+    assert said == []
