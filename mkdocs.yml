@@ -127,6 +127,7 @@ nav:
       - FriedmanDrift: measurements/friedman.md
       - Nested network speed: measurements/nested.md
       - Chop-down on a global change: measurements/detection.md
+      - The nested network's recovery: measurements/nested-recovery.md
       - The peers suite: measurements/peers.md
       - Peer learners on streams: measurements/peers-bench.md
       - LWPR against the authors' C library: measurements/lwpr-speed.md

@@ -76,7 +76,7 @@ class NestedNetwork:
     (1: a factor of about 2.7), so a global change small against the output noise sigma is
     not chopped. With i.i.d. inputs a change of RMS about a per output was chopped 68-474 samples
     after it at a >= 2 sigma and missed at a <= 1.5 sigma; with bursts of 40 samples it was
-    chopped after 846-3,063 samples at a >= 5 sigma and missed at a <= 2 sigma. Gradual drift
+    chopped after 917-5,815 samples at a >= 5 sigma and missed at a <= 2 sigma. Gradual drift
     is not detected (``forgetting`` is for it), and the chop back to the root fires only when
     the root alone predicts as well as the tree.
 

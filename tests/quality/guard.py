@@ -259,15 +259,21 @@ def versions() -> dict[str, str]:
 
 
 def _processor() -> str:
+    """The machine, the processor's model name and a hash of its feature flags (numba
+    compiles for the host's features, so two models of one name may round differently)."""
     import platform
 
+    model, flags = "", ""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return f"{platform.machine()} {line.split(':', 1)[1].strip()}"
+            if line.startswith("model name") and not model:
+                model = line.split(":", 1)[1].strip()
+            elif line.startswith("flags") and not flags:
+                flags = " ".join(sorted(line.split(":", 1)[1].split()))
     except OSError:
         pass
-    return platform.machine() or "unknown"
+    features = hashlib.sha256(flags.encode()).hexdigest()[:12] if flags else "unknown"
+    return f"{platform.machine() or 'unknown'} {model or 'unknown'} (features {features})"
 
 
 def git_commit() -> str:
