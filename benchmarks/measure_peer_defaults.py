@@ -40,6 +40,7 @@ Usage: python benchmarks/measure_peer_defaults.py [--learners lwpr ssgpr xcsf]
 from __future__ import annotations
 
 import argparse
+import importlib
 import time
 import warnings
 
@@ -163,9 +164,7 @@ def main() -> None:
     parser.add_argument("--lwpr-widening", type=float, help="learners.lwpr.WIDENING to use")
     arguments = parser.parse_args()
     if arguments.lwpr_widening is not None:
-        import learners.lwpr
-
-        learners.lwpr.WIDENING = arguments.lwpr_widening
+        importlib.import_module("learners.lwpr").WIDENING = arguments.lwpr_widening
     names = arguments.streams or [entry[0] for entry in STREAMS]
     print(stamp_line())
     print(
