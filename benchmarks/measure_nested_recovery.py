@@ -122,7 +122,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=9001)
     parser.add_argument("--camera", default="fast", choices=("fast", "rendered"))
     parser.add_argument("--before", default="c67db03~1")
-    parser.add_argument("--suites", nargs="+", default=list(SUITES))
+    parser.add_argument("--suites", nargs="+", default=list(SUITES), choices=SUITES)
     parser.add_argument("--workers", type=int)
     parser.add_argument("--out", help="keep the results here (default: a temporary directory)")
     add_markdown_option(parser, "nested-recovery")
@@ -135,8 +135,8 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory(prefix="recovery-") as scratch:
         out = Path(args.out or scratch)
-        for index, name in enumerate(args.suites):
-            suite = study(name, args.seeds, args.seed + index, args.camera)
+        for name in args.suites:
+            suite = study(name, args.seeds, args.seed + SUITES.index(name), args.camera)
             run_suite(suite, out / suite.name, workers=args.workers, quiet=True)
             cells = load_results(out / suite.name).cells
             if args.before:
@@ -174,8 +174,9 @@ def main() -> None:
             "spread over seeds is the noise.",
             notes=(
                 "Each shipped suite's drift scenarios and trials, with base seed "
-                f"{args.seed} + the suite's position in the list (held out: no shipped suite "
-                f"or test uses these seeds), camera `{args.camera}`. T_rec is measured "
+                f"{args.seed} + the suite's position in {', '.join(SUITES)} (held out: no "
+                f"shipped suite or test uses these seeds), camera `{args.camera}`. T_rec is "
+                "measured "
                 "against the common level of the learners shown (the report's definition), "
                 "so the columns compare directly. `nested at ...` is the nested network of "
                 "that revision run on the same cells. The final e3 is the median over the "
