@@ -458,3 +458,35 @@ def test_a_default_model_is_the_one_the_manuals_defaults_make():
     assert models[0].stats() == models[1].stats()
     for probe in x[:3]:
         assert models[0].predict_one(probe) == models[1].predict_one(probe)
+
+
+def prequential_ratio(model, x: np.ndarray, y: np.ndarray) -> float:
+    """Prequential MAE over that of the running mean of the outputs (1: learns nothing)."""
+    error = baseline = 0.0
+    mean = np.zeros(y.shape[1])
+    for i, (xi, yi) in enumerate(zip(x, y, strict=True)):
+        error += np.mean(np.abs(model.predict_one(xi) - yi))
+        baseline += np.mean(np.abs(mean - yi))
+        model.learn_one(xi, yi)
+        mean += (yi - mean) / (i + 1)
+    return error / baseline
+
+
+@pytest.mark.parametrize(
+    ("n_inputs", "low", "high", "units", "bound"),
+    [(1, 100.0, 200.0, 100.0, 0.05), (20, -1.0, 1.0, 1.0, 0.4)],
+)
+def test_the_defaults_learn_on_1_and_20_inputs_whatever_the_box(n_inputs, low, high, units, bound):
+    """Three Gaussian bumps in the first input or two (the ``bumps`` streams of
+    benchmarks/measure_peer_defaults.py), on a box far from the unit one with outputs in
+    the hundreds, and with 18 irrelevant inputs among 20: the defaults (no hyperparameter
+    given) learn both within a few thousand samples."""
+    rng = np.random.default_rng(n_inputs)
+    unit = rng.uniform(size=(3000, n_inputs))
+    relevant = min(n_inputs, 2)
+    centres, heights = rng.uniform(0.2, 0.8, (3, relevant)), rng.uniform(0.5, 1.5, 3)
+    distance2 = np.sum((unit[:, None, :relevant] - centres[None]) ** 2, axis=2)
+    y = units * (np.exp(-distance2 / (2 * 0.15**2)) @ heights)[:, None]
+    box = np.full(n_inputs, low), np.full(n_inputs, high)
+    model = SparseSpectrumGP(low=box[0], high=box[1], n_outputs=1)
+    assert prequential_ratio(model, box[0] + unit * (high - low), y) < bound

@@ -193,3 +193,19 @@ def test_without_the_package_the_adapter_is_not_registered(monkeypatch) -> None:
     assert registered_names == []
     with pytest.raises(ImportError, match="xcsf"):
         module.XCSF(low=[0.0], high=[1.0], n_outputs=1)
+
+
+@pytest.mark.parametrize(
+    ("n_inputs", "low", "high", "bound"), [(1, 100.0, 200.0, 0.5), (10, -5.0, 5.0, 0.8)]
+)
+def test_the_defaults_learn_on_1_and_10_inputs_whatever_the_box(n_inputs, low, high, bound):
+    """The ``ridge`` streams of benchmarks/measure_peer_defaults.py on boxes far from the
+    unit one: with its defaults (only the box given) the prequential MAE is well below the
+    running mean's."""
+    from tests.learners.test_lwpr import ridge_stream
+    from tests.learners.test_ssgpr import prequential_ratio
+
+    x, y = ridge_stream(n_inputs, 3000, seed=n_inputs)
+    box = np.full(n_inputs, low), np.full(n_inputs, high)
+    learner = XCSF(low=box[0], high=box[1], n_outputs=1)
+    assert prequential_ratio(learner, box[0] + x * (high - low), y) < bound
