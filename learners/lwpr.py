@@ -133,8 +133,8 @@ EXAMPLE_INPUTS = 5
 #: field of its own (20,000) and none ever predicted.
 WIDENING = 4.5
 #: The fields are checked after max(FIRST_CHECK, 50 n) samples and every doubling of that
-#: count: an output with no trustworthy field (none predicts) is reported, and one that added
-#: a field for more than GROWTH_SHARE of the samples. On inputs that fill the box, the
+#: count, until an output with no trustworthy field (none predicts) or one that added a
+#: field for more than GROWTH_SHARE of the samples is reported. On inputs that fill the box, the
 #: default metric at 5 inputs has its first trustworthy field after 846 samples and a field
 #: for 93 % of the first 1,024 (reported), at 10 inputs for 51 % of them (not reported); the
 #: reach task has 139 fields per output after 1,024.
@@ -291,7 +291,6 @@ class LWPR:
         self.n_learned = 0
         self.n_pruned = 0
         self._next_check = max(FIRST_CHECK, 50 * n)  # samples: see _check_fields
-        self._said: set[str] = set()
         # All outputs' fields, a row per output and field (layout in ``learners.lwpr_core``).
         self._mat_state = np.zeros((self.n_outputs, INITIAL_CAPACITY, N_MATS, n, n))
         self._vec_state = np.zeros((self.n_outputs, INITIAL_CAPACITY, N_VECS, n))
@@ -390,8 +389,9 @@ class LWPR:
             self._check_fields()
 
     def _check_fields(self) -> None:
-        """Say once (``warnings.warn``) when no field of an output predicts, and once when
-        an output added a field for most samples (``FIRST_CHECK``, ``GROWTH_SHARE``)."""
+        """Say once (``warnings.warn``) when no field of an output predicts or an output
+        added a field for most samples (``FIRST_CHECK``, ``GROWTH_SHARE``); both have one
+        cause and one cure, so the first said ends the checks."""
         self._next_check *= 2
         n, learned = self.n_inputs, self.n_learned
         widths = np.atleast_1d(self.init_D)
@@ -403,31 +403,27 @@ class LWPR:
         advice = f"a smaller init_D (e.g. {wider:.3g}{default})"
         for d in range(self.n_outputs):
             count = int(self._counts[d])
-            trusted = bool(np.any(self._scal_state[d, :count, TRUST]))
-            if not trusted:
-                if "untrusted" in self._said:
-                    continue
-                self._said.add("untrusted")
-                warnings.warn(
-                    f"LWPR: after {learned} samples no receptive field of output {d} has "
-                    f"learned the more than {2 * n} samples a field needs to predict "
-                    f"({count} fields, {metric}), so every prediction is 0: the fields are "
-                    f"too narrow for these inputs; {advice} or a box (low, high) that fits "
-                    "the inputs widens them (said once)",
-                    UserWarning,
-                    stacklevel=3,
+            if not np.any(self._scal_state[d, :count, TRUST]):
+                message = (
+                    f"after {learned} samples no receptive field of output {d} has learned "
+                    f"the more than {2 * n} samples a field needs to predict ({count} fields, "
+                    f"{metric}), so every prediction is 0: the fields are too narrow for "
+                    f"these inputs; {advice} or a box (low, high) that fits the inputs "
+                    "widens them"
                 )
-            elif count > GROWTH_SHARE * learned and "growth" not in self._said:
-                self._said.add("growth")
-                warnings.warn(
-                    f"LWPR: output {d} has {count} receptive fields after {learned} samples, "
-                    f"a new one for {count / learned:.0%} of them ({metric}): fields this "
-                    f"narrow for how the inputs fill the box each see few samples (a field "
-                    f"predicts after more than {2 * n}) and cost memory; {advice} or a "
-                    "smaller w_gen makes fewer (said once)",
-                    UserWarning,
-                    stacklevel=3,
+            elif count > GROWTH_SHARE * learned:
+                message = (
+                    f"output {d} has {count} receptive fields after {learned} samples, a new "
+                    f"one for {count / learned:.0%} of them ({metric}): fields this narrow "
+                    f"for how the inputs fill the box each see few samples (a field predicts "
+                    f"after more than {2 * n}) and cost memory; {advice} or a smaller w_gen "
+                    "makes fewer"
                 )
+            else:
+                continue
+            warnings.warn(f"LWPR: {message} (said once)", UserWarning, stacklevel=3)
+            self._next_check = 0  # n_learned is never 0 again: no more checks
+            return
 
     def _after_update(self, status: int, x: np.ndarray, y: np.ndarray) -> None:
         """The rare outcomes of the compiled update: a bad sample (nothing was learned),
