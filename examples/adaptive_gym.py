@@ -6,7 +6,7 @@ copy (the same learner, which stops learning at the first drift the info's drift
 runs the same episodes beside it. The plot shows the grasp error after three moves (the
 ballistic one and two feedback moves, in mm) of each episode and its running median.
 
-    python examples/adaptive_gym.py adaptive_gym.png            # about 1-2 minutes
+    python examples/adaptive_gym.py adaptive_gym.png            # about 10 seconds
     python examples/adaptive_gym.py out.png --learner kohonen --episodes 400
 """
 
