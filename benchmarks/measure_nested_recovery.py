@@ -32,7 +32,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from measurements import REPOSITORY, add_markdown_option, command, write_markdown
 
 SUITES = ("quick", "paper", "link-wear", "camera-recalibration", "joint-offset", "compound")
-BEFORE = "before"
+
+
+def label(revision: str) -> str:
+    """The learner label (and results directory suffix) of the nested network at a revision."""
+    return "nested@" + "".join(c if c.isalnum() else "-" for c in revision)
+
+
 LEARNERS = (
     {"name": "nested"},
     {"name": "nested", "label": "nested-no-chop", "hyperparameters": {"chop": False}},
@@ -72,7 +78,7 @@ def run_before(revision: str, suite_yaml: str, out: Path, workers: int | None) -
             "from testbed.runner import run_suite\n"
             "suite = load_suite('suite.yaml')\n"
             f"suite = dataclasses.replace(suite, learners=[LearnerSpec(name='nested', "
-            f"label='{BEFORE}')])\n"
+            f"label={label(revision)!r})])\n"
             f"run_suite(suite, {str(out)!r}, workers={workers!r}, quiet=True)\n"
         )
         env = dict(os.environ, PYTHONPATH=scratch)
@@ -121,7 +127,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=9001)
     parser.add_argument("--camera", default="fast", choices=("fast", "rendered"))
-    parser.add_argument("--before", default="c67db03~1")
+    parser.add_argument(
+        "--before", nargs="*", default=["c67db03~1"], help="earlier revisions to run beside"
+    )
     parser.add_argument("--suites", nargs="+", default=list(SUITES), choices=SUITES)
     parser.add_argument("--workers", type=int)
     parser.add_argument("--out", help="keep the results here (default: a temporary directory)")
@@ -139,9 +147,9 @@ def main() -> None:
             suite = study(name, args.seeds, args.seed + SUITES.index(name), args.camera)
             run_suite(suite, out / suite.name, workers=args.workers, quiet=True)
             cells = load_results(out / suite.name).cells
-            if args.before:
-                before_dir = out / f"{suite.name}-before"
-                run_before(args.before, dump_suite(suite), before_dir, args.workers)
+            for revision in args.before:
+                before_dir = out / f"{suite.name}-{label(revision)}"
+                run_before(revision, dump_suite(suite), before_dir, args.workers)
                 cells += load_results(before_dir).cells
             for (scenario, drift), learners in sorted(figures(cells).items()):
                 nested = learners["nested"]
@@ -151,9 +159,12 @@ def main() -> None:
                     "nested": _median(nested["t_rec_common"]),
                     "no-chop twin": _median(learners["nested-no-chop"]["t_rec_common"]),
                     "MLP": _median(learners["mlp"]["t_rec_common"]),
-                    f"nested at {args.before}": _median(
-                        learners.get(BEFORE, {}).get("t_rec_common", [])
-                    ),
+                    **{
+                        f"nested at {revision}": _median(
+                            learners.get(label(revision), {}).get("t_rec_common", [])
+                        )
+                        for revision in args.before
+                    },
                     "nested final / pre-drift e3 (mm)": (
                         f"{_mean(nested['final_e3'])} / {_mean(nested['baseline_e3'])}"
                     ),
