@@ -353,17 +353,19 @@ def test_evidence_scale_rejects_no_outputs():
         evidence_scale(0)
 
 
-def quorum_with_an_alarm_last_seen(lag: int, window: int = 50) -> list[int]:
-    """Node 0's detector alarmed by a jump of its errors while node 1's alarm (raised
-    earlier, not on this path) last had evidence ``lag`` samples ago: ``update``'s answers
-    from the jump on (quorum 2)."""
+def quorum_with_a_second_alarm(
+    lag: int = 0, raised: int = 20, latest: float = 4.0, window: int = 50
+) -> list[int]:
+    """``update``'s answers from a jump of node 0's errors at sample 21 on (its onset
+    estimate is 20; quorum 2), while node 1's alarm, not on this path, last had evidence
+    ``lag`` samples before each sample, was raised at sample ``raised`` and its latest run's
+    excess is ``latest``."""
     bank = RunDetectorBank(quorum=2, window=window, warmup=0, run_length=1, trained=1,
                            threshold=2.0, alone=1e9, n_subspaces=1)  # fmt: skip
     for node in (0, 1):
         bank.reset(node, 0)
     bank.state[1, ALARMED], bank.tally[0] = 1.0, 1.0
-    bank.state[1, RAISED] = 20  # at node 0's onset: raised for the same change
-    bank.state[1, LATEST] = 4.0  # its latest run still in excess
+    bank.state[1, RAISED], bank.state[1, LATEST] = raised, latest
     answers = []
     for time in range(1, 41):
         bank.state[1, RUN_LAST] = time - lag
@@ -373,14 +375,15 @@ def quorum_with_an_alarm_last_seen(lag: int, window: int = 50) -> list[int]:
             answers.append(answer)
         if answer == QUORUM_REACHED:
             break
+    assert bank.onset(0) == 20
     return answers
 
 
 def test_an_alarm_without_recent_evidence_does_not_count_towards_the_quorum():
     """An alarm is re-decided only at its node's runs; one with no evidence in the last
     ``window`` samples may be long stale, and completes no quorum."""
-    assert quorum_with_an_alarm_last_seen(50)[-1] == QUORUM_REACHED  # within the window
-    stale = quorum_with_an_alarm_last_seen(51)
+    assert quorum_with_a_second_alarm(lag=50)[-1] == QUORUM_REACHED  # within the window
+    stale = quorum_with_a_second_alarm(lag=51)
     assert len(stale) == 20 and set(stale) == {-1}  # node 0 alarmed alone: no quorum
     bank = RunDetectorBank(window=50, n_subspaces=1)
     for node in (0, 1, 2):
@@ -392,35 +395,12 @@ def test_an_alarm_without_recent_evidence_does_not_count_towards_the_quorum():
     assert bank.alarmed(200) == [1, 2]  # node 0 last had evidence 100 samples ago
 
 
-def quorum_with_an_alarm_raised(at: int, latest: float = 4.0, window: int = 50) -> list[int]:
-    """``quorum_with_an_alarm_last_seen``'s stream (node 0's errors jump at sample 21, so
-    its onset estimate is 20), with node 1's alarm kept fresh (evidence every sample),
-    raised at sample ``at`` and its latest run's excess ``latest``."""
-    bank = RunDetectorBank(quorum=2, window=window, warmup=0, run_length=1, trained=1,
-                           threshold=2.0, alone=1e9, n_subspaces=1)  # fmt: skip
-    for node in (0, 1):
-        bank.reset(node, 0)
-    bank.state[1, ALARMED], bank.tally[0] = 1.0, 1.0
-    bank.state[1, LATEST] = latest
-    answers = []
-    for time in range(1, 41):
-        bank.state[1, RUN_LAST], bank.state[1, RAISED] = time, at
-        error = 1.0 if time <= 20 else math.exp(4.0)
-        answer = bank.update([0], [0], [error], time)
-        if time > 20:
-            answers.append(answer)
-        if answer == QUORUM_REACHED:
-            break
-    assert bank.onset(0) == 20
-    return answers
-
-
 def test_an_alarm_raised_before_the_change_does_not_count_towards_the_quorum():
     """An alarm raised before the onset of the change that the newest alarm saw is evidence
     of an older change (or of none), not of this one: in a forearm step two of a quorum's
     three alarms were raised 3,520 and 329 samples before the drift."""
-    assert quorum_with_an_alarm_raised(20)[-1] == QUORUM_REACHED  # at the onset: counts
-    stale = quorum_with_an_alarm_raised(19)
+    assert quorum_with_a_second_alarm(raised=20)[-1] == QUORUM_REACHED  # at the onset: counts
+    stale = quorum_with_a_second_alarm(raised=19)
     assert len(stale) == 20 and set(stale) == {-1}
     bank = RunDetectorBank(window=50, n_subspaces=1)
     for node in (0, 1, 2):
@@ -437,6 +417,6 @@ def test_an_alarm_whose_latest_run_shows_no_rise_does_not_count_towards_the_quor
     """An alarm outlives its change by the runs its statistic takes to fall back: one whose
     latest run's excess is at or below delta (0.5 here) no longer says the change is there,
     and a quorum of such alarms would restart a network that has already recovered."""
-    assert quorum_with_an_alarm_raised(20, latest=0.51)[-1] == QUORUM_REACHED
-    stale = quorum_with_an_alarm_raised(20, latest=0.5)
+    assert quorum_with_a_second_alarm(latest=0.51)[-1] == QUORUM_REACHED
+    stale = quorum_with_a_second_alarm(latest=0.5)
     assert len(stale) == 20 and set(stale) == {-1}
