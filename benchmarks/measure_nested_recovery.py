@@ -36,7 +36,7 @@ SUITES = ("quick", "paper", "link-wear", "camera-recalibration", "joint-offset",
 
 def label(revision: str) -> str:
     """The learner label (and results directory suffix) of the nested network at a revision."""
-    return "nested@" + "".join(c if c.isalnum() else "-" for c in revision)
+    return "nested-at-" + "".join(c if c.isalnum() else "-" for c in revision)
 
 
 LEARNERS = (
