@@ -379,19 +379,24 @@ def quorum_with_a_second_alarm(
     return answers
 
 
+def three_alarms(raised, run_last, onset=(0, 0, 0)) -> RunDetectorBank:
+    """A bank (window 50) whose nodes 0-2 are alarmed by hand, their latest runs in excess."""
+    bank = RunDetectorBank(window=50, n_subspaces=1)
+    for node in (0, 1, 2):
+        bank.reset(node, 0)
+    bank.state[:3, ALARMED], bank.state[:3, LATEST] = 1.0, 4.0
+    bank.state[:3, RAISED], bank.state[:3, RUN_LAST] = raised, run_last
+    bank.state[:3, ONSET] = onset
+    return bank
+
+
 def test_an_alarm_without_recent_evidence_does_not_count_towards_the_quorum():
     """An alarm is re-decided only at its node's runs; one with no evidence in the last
     ``window`` samples may be long stale, and completes no quorum."""
     assert quorum_with_a_second_alarm(lag=50)[-1] == QUORUM_REACHED  # within the window
     stale = quorum_with_a_second_alarm(lag=51)
     assert len(stale) == 20 and set(stale) == {-1}  # node 0 alarmed alone: no quorum
-    bank = RunDetectorBank(window=50, n_subspaces=1)
-    for node in (0, 1, 2):
-        bank.reset(node, 0)
-    bank.state[:3, ALARMED] = 1.0
-    bank.state[:3, LATEST] = 4.0
-    bank.state[:3, RAISED] = [100, 150, 151]
-    bank.state[:3, RUN_LAST] = [100, 150, 151]
+    bank = three_alarms(raised=[100, 150, 151], run_last=[100, 150, 151])
     assert bank.alarmed(200) == [1, 2]  # node 0 last had evidence 100 samples ago
 
 
@@ -402,14 +407,8 @@ def test_an_alarm_raised_before_the_change_does_not_count_towards_the_quorum():
     assert quorum_with_a_second_alarm(raised=20)[-1] == QUORUM_REACHED  # at the onset: counts
     stale = quorum_with_a_second_alarm(raised=19)
     assert len(stale) == 20 and set(stale) == {-1}
-    bank = RunDetectorBank(window=50, n_subspaces=1)
-    for node in (0, 1, 2):
-        bank.reset(node, 0)
-    bank.state[:3, ALARMED] = 1.0
-    bank.state[:3, LATEST] = 4.0
-    bank.state[:3, RUN_LAST] = [199, 199, 199]
-    bank.state[:3, RAISED] = [149, 150, 180]
-    bank.state[:3, ONSET] = [100, 120, 150]  # the newest (node 2) saw a change after 150
+    # The newest alarm (node 2) saw a change after sample 150.
+    bank = three_alarms(raised=[149, 150, 180], run_last=[199] * 3, onset=[100, 120, 150])
     assert bank.alarmed(200) == [1, 2]
 
 
